@@ -1,0 +1,7 @@
+"""Allow ``python -m uvms``."""
+
+import sys
+
+from uvms.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""uvms.analysis (under construction)."""

@@ -1,0 +1,1 @@
+"""uvms.control (under construction)."""

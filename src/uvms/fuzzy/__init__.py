@@ -1,0 +1,1 @@
+"""uvms.fuzzy (under construction)."""

@@ -1,0 +1,1 @@
+"""uvms.model (under construction)."""

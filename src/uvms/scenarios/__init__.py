@@ -1,0 +1,1 @@
+"""uvms.scenarios (under construction)."""

@@ -1,0 +1,1 @@
+"""uvms.sim (under construction)."""

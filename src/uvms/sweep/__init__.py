@@ -1,0 +1,1 @@
+"""uvms.sweep (under construction)."""

@@ -1,0 +1,158 @@
+"""Small validators used by the frozen parameter dataclasses.
+
+Each raises :class:`uvms.errors.ConfigError` naming the field, so that every
+parameter object in the package reports bad input the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from uvms.errors import ConfigError
+
+
+def check_real(field: str, value: object) -> float:
+    """Return ``value`` as a finite float or raise :class:`ConfigError`.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+
+    Returns
+    -------
+    float
+        The value as a float.
+    """
+    if isinstance(value, bool):
+        raise ConfigError(field, f"must be a number, got {value!r}")
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ConfigError(field, f"must be a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ConfigError(field, f"must be finite, got {value!r}")
+    return x
+
+
+def check_range(
+    field: str,
+    value: object,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    unit: str = "",
+) -> float:
+    """Check that a number lies in an interval and return it as a float.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+    low, high : float or None
+        Bounds; ``None`` means unbounded on that side.
+    low_open, high_open : bool
+        Whether the bound itself is excluded.
+    unit : str
+        Unit shown in the error message.
+
+    Returns
+    -------
+    float
+        The value as a float.
+    """
+    x = check_real(field, value)
+    bad = (
+        (low is not None and (x < low or (low_open and x == low)))
+        or (high is not None and (x > high or (high_open and x == high)))
+    )
+    if bad:
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        lb = "(" if (low_open or low is None) else "["
+        rb = ")" if (high_open or high is None) else "]"
+        allowed = f"{lb}{lo}, {hi}{rb}" + (f" {unit}" if unit else "")
+        raise ConfigError(field, f"out of range, got {x:g}", allowed)
+    return x
+
+
+def check_positive(field: str, value: object, unit: str = "") -> float:
+    """Check ``value > 0`` and return it as a float."""
+    return check_range(field, value, 0.0, None, low_open=True, unit=unit)
+
+
+def check_nonnegative(field: str, value: object, unit: str = "") -> float:
+    """Check ``value >= 0`` and return it as a float."""
+    return check_range(field, value, 0.0, None, unit=unit)
+
+
+def check_vector(
+    field: str, value: object, length: int | None = None, *, nonnegative: bool = False
+) -> tuple[float, ...]:
+    """Check a finite 1-D sequence of numbers and return it as a tuple.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        A sequence or 1-D array.
+    length : int, optional
+        Required length.
+    nonnegative : bool
+        Require every entry to be ``>= 0``.
+
+    Returns
+    -------
+    tuple of float
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise ConfigError(field, f"must be a list of numbers, got {value!r}")
+    arr = np.asarray(value, dtype=object)
+    if arr.ndim != 1:
+        raise ConfigError(field, f"must be 1-D, got shape {arr.shape}")
+    if length is not None and arr.shape[0] != length:
+        raise ConfigError(field, f"must have {length} entries, got {arr.shape[0]}")
+    out = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(arr))
+    if nonnegative:
+        for i, v in enumerate(out):
+            if v < 0:
+                raise ConfigError(f"{field}[{i}]", f"must be >= 0, got {v:g}")
+    return out
+
+
+def check_state(field: str, value: object, n: int) -> np.ndarray:
+    """Check a finite state vector of length ``n`` and return it as float64.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message (``"q"``, ``"qd"``, ``"tau"``…).
+    value : object
+        Array-like of shape ``(n,)``.
+    n : int
+        Required length.
+
+    Returns
+    -------
+    numpy.ndarray
+        A contiguous float64 copy.
+    """
+    try:
+        arr = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError(field, f"must be an array of {n} numbers") from None
+    if arr.shape != (n,):
+        raise ConfigError(field, f"must have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(field, "must be finite (found NaN or inf)")
+    return arr
