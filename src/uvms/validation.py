@@ -86,12 +86,42 @@ def check_range(
 
 
 def check_positive(field: str, value: object, unit: str = "") -> float:
-    """Check ``value > 0`` and return it as a float."""
+    """Check ``value > 0`` and return it as a float.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+    unit : str
+        Unit shown in the error message.
+
+    Returns
+    -------
+    float
+        The value as a float.
+    """
     return check_range(field, value, 0.0, None, low_open=True, unit=unit)
 
 
 def check_nonnegative(field: str, value: object, unit: str = "") -> float:
-    """Check ``value >= 0`` and return it as a float."""
+    """Check ``value >= 0`` and return it as a float.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+    unit : str
+        Unit shown in the error message.
+
+    Returns
+    -------
+    float
+        The value as a float.
+    """
     return check_range(field, value, 0.0, None, unit=unit)
 
 
