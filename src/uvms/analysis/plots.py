@@ -1,0 +1,246 @@
+"""Figures of a run, laid out as the paper's Figs. 9–11, and overlays for comparisons.
+
+The paper shows each study as panels (a) trajectory tracking, (b) tracking errors,
+(c) input forces and torques and (d) fuzzy gains, each panel one sub-plot per degree of
+freedom.  :func:`plot_run` writes one figure per panel — ``tracking``, ``errors``, ``tau``
+and ``kfuzz`` (only when the controller has a fuzzy tuner) — as PNG and SVG.
+:func:`plot_compare` overlays several runs in the same layout.
+
+Figures only *read* a run: anything with the attributes ``names, t, q, q_ref, tau,
+k_fuzz, metrics, diverged_at`` works (a :class:`uvms.sim.Result` or a
+:class:`uvms.analysis.io.RunData` read from disk).  The object-oriented Matplotlib API
+with the Agg/SVG canvases is used, never ``pyplot``, so nothing depends on a display or
+on global figure state.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)  # harmless if a caller already chose a backend
+
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from uvms.analysis.io import ResultLike, atomic_path  # noqa: E402
+
+#: Panels of the paper's figures: (file stem, letter, title, y-label kind).
+PANELS = (
+    ("tracking", "a", "Trajectory tracking", "q"),
+    ("errors", "b", "Tracking error", "e"),
+    ("tau", "c", "Input forces and torques", "tau"),
+    ("kfuzz", "d", "Fuzzy gains", "k"),
+)
+FORMATS = ("png", "svg")
+
+_LINEAR = {"x", "y", "z", "surge", "sway", "heave", "x_v", "y_v", "z_v"}
+_DOF_TITLES = {"x": "surge x", "z": "heave z", "pitch": "pitch θ", "joint": "joint φ"}
+
+
+def _units(name: str) -> tuple[str, str]:
+    """(position unit, generalized-force unit) of a degree of freedom, from its name."""
+    return ("m", "N") if name.lower() in _LINEAR else ("rad", "N·m")
+
+
+def _ylabel(kind: str, name: str) -> str:
+    pos, force = _units(name)
+    return {"q": f"q [{pos}]", "e": f"e [{pos}]", "tau": f"τ [{force}]", "k": "k_fuzz [-]"}[kind]
+
+
+def has_fuzzy(result: ResultLike) -> bool:
+    """True when the run recorded fuzzy gains (some ``k_fuzz`` value is finite)."""
+    k = getattr(result, "k_fuzz", None)
+    return k is not None and np.size(k) > 0 and bool(np.isfinite(np.asarray(k)).any())
+
+
+def _grid(n: int) -> tuple[int, int]:
+    cols = 1 if n == 1 else 2
+    return math.ceil(n / cols), cols
+
+
+def _series(result: ResultLike, kind: str) -> np.ndarray:
+    if kind == "q":
+        return np.asarray(result.q)
+    if kind == "e":
+        return np.asarray(result.q_ref) - np.asarray(result.q)
+    if kind == "tau":
+        return np.asarray(result.tau)
+    return np.asarray(result.k_fuzz)
+
+
+def _new_figure(n: int, letter: str, title: str, suptitle: str) -> tuple[Figure, list]:
+    rows, cols = _grid(n)
+    height = 2.6 * rows + 0.6
+    fig = Figure(figsize=(5.0 * cols, height))
+    # A fixed layout: Matplotlib's constrained layout doubles the time to save a figure.
+    fig.subplots_adjust(left=0.09 if cols == 2 else 0.14, right=0.98, bottom=0.5 / height * 1.1,
+                        top=1.0 - 0.55 / height, hspace=0.55, wspace=0.28)
+    axes = fig.subplots(rows, cols, squeeze=False).ravel().tolist()
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"({letter}) {title}" + (f" — {suptitle}" if suptitle else ""))
+    return fig, axes[:n]
+
+
+def _mark_events(ax, result: ResultLike) -> None:
+    transient = (getattr(result, "metrics", None) or {}).get("transient")
+    if transient:
+        ax.axvspan(0.0, float(transient), color="0.92", zorder=0, lw=0)
+    at = getattr(result, "diverged_at", None)
+    if at is not None and np.isfinite(at):
+        ax.axvline(float(at), color="tab:red", ls=":", lw=1.2)
+        ax.annotate(f"diverged at t={float(at):.3g} s", xy=(float(at), 0.5),
+                    xycoords=("data", "axes fraction"), rotation=90, va="center",
+                    ha="right", fontsize=7, color="tab:red")
+
+
+def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Save ``fig`` as ``stem.<fmt>`` for each format, each file atomically.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = []
+    for fmt in formats:
+        path = Path(f"{stem}.{fmt}")
+        # Fixed metadata keeps reruns byte-identical (no creation date in the files).
+        meta = {"Date": None} if fmt == "svg" else {"Software": None}
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=110, metadata=meta)
+        out.append(path)
+    return out
+
+
+def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
+    """Build the panel figures of one run (without saving them).
+
+    Parameters
+    ----------
+    result : Result-like
+        The run.
+    title : str
+        Appended to each figure's title (e.g. the scenario name).
+
+    Returns
+    -------
+    dict
+        ``{stem: Figure}`` for ``tracking``, ``errors``, ``tau`` and, when the run has
+        fuzzy gains, ``kfuzz``.
+    """
+    names = tuple(result.names)
+    t = np.asarray(result.t)
+    figs: dict[str, Figure] = {}
+    for stem, letter, ptitle, kind in PANELS:
+        if kind == "k" and not has_fuzzy(result):
+            continue
+        fig, axes = _new_figure(len(names), letter, ptitle, title)
+        data = _series(result, kind)
+        ref = np.asarray(result.q_ref)
+        for i, (ax, name) in enumerate(zip(axes, names)):
+            _mark_events(ax, result)
+            if kind == "q":
+                ax.plot(t, ref[:, i], color="k", ls="--", lw=1.0, label="reference")
+                ax.plot(t, data[:, i], color="tab:blue", lw=1.2, label="actual")
+                ax.legend(fontsize=7, loc="lower right")
+            else:
+                ax.plot(t, data[:, i], color="tab:blue", lw=1.0)
+                if kind == "e":
+                    ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_title(_DOF_TITLES.get(name, name), fontsize=9)
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel(_ylabel(kind, name))
+            ax.grid(True, lw=0.3)
+        figs[stem] = fig
+    return figs
+
+
+def plot_run(result: ResultLike, out_dir: str | os.PathLike[str], title: str = "",
+             formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Write the paper-style figures of one run into ``out_dir``.
+
+    Parameters
+    ----------
+    result : Result-like
+        The run (see module docstring).
+    out_dir : path-like
+        Existing folder.
+    title : str
+        Appended to each figure's title.
+    formats : sequence of str
+        File formats, PNG and SVG by default.
+
+    Returns
+    -------
+    list of Path
+        The files written (``tracking.png``, ``tracking.svg``, ``errors.*``, ``tau.*``
+        and ``kfuzz.*`` when present).
+    """
+    out = Path(out_dir)
+    written: list[Path] = []
+    for stem, fig in run_figures(result, title).items():
+        written += save_figure(fig, out / stem, formats)
+    return written
+
+
+def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
+                 out_dir: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Overlay several runs in the paper's layout: ``compare_tracking.*`` etc.
+
+    Runs must share the degree-of-freedom names.  The reference of the first run is drawn
+    once as a dashed black line in the tracking panel.
+
+    Parameters
+    ----------
+    results : sequence of Result-like
+        The runs.
+    labels : sequence of str
+        Legend label of each run.
+    out_dir : path-like
+        Existing folder.
+    formats : sequence of str
+        File formats.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    if not results:
+        return []
+    names = tuple(results[0].names)
+    out = Path(out_dir)
+    written: list[Path] = []
+    colors = [f"C{i % 10}" for i in range(len(results))]
+    for stem, letter, ptitle, kind in PANELS:
+        members = [(r, lab, c) for r, lab, c in zip(results, labels, colors)
+                   if kind != "k" or has_fuzzy(r)]
+        if not members:
+            continue
+        fig, axes = _new_figure(len(names), letter, ptitle, "comparison")
+        for i, (ax, name) in enumerate(zip(axes, names)):
+            if kind == "q":
+                r0 = results[0]
+                ax.plot(r0.t, np.asarray(r0.q_ref)[:, i], color="k", ls="--", lw=1.0,
+                        label="reference")
+            for r, lab, c in members:
+                data = _series(r, kind)
+                ax.plot(r.t, data[:, i], color=c, lw=1.0, label=lab)
+                at = getattr(r, "diverged_at", None)
+                if at is not None and np.isfinite(at):
+                    ax.axvline(float(at), color=c, ls=":", lw=1.0)
+            if kind == "e":
+                ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_title(_DOF_TITLES.get(name, name), fontsize=9)
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel(_ylabel(kind, name))
+            ax.grid(True, lw=0.3)
+        axes[0].legend(fontsize=7, loc="lower right")
+        written += save_figure(fig, out / f"compare_{stem}", formats)
+    return written
