@@ -1,0 +1,197 @@
+"""The paper's 4-DOF case study (Section 5, Table 3; READING.md §2).
+
+Plane x–z with z up and gravity ``−g ẑ``; ``q = [x, z, θ, φ]`` (Eq. 34): surge,
+heave, pitch ``θ`` (counter-clockwise, from +x towards +z) and the joint ``φ``
+relative to the vehicle.  The link is pivoted on the sphere's surface at body
+point ``(l_v, 0)`` and its absolute angle is ``θ + φ``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import sympy as sp
+
+from uvms.errors import ConfigError
+from uvms.model.model import Model, get_structure
+from uvms.model.symbolic import SymbolicModel, lagrange
+from uvms.validation import check_nonnegative, check_positive, check_vector
+
+ENERGY_CHOICES = ("exact", "literal")
+RESTORING_CHOICES = ("full", "paper")
+
+
+@dataclasses.dataclass(frozen=True)
+class Paper4DOFParams:
+    """Physical parameters of the 4-DOF case study (Table 3, READING.md §2).
+
+    Parameters
+    ----------
+    m_v : float
+        Vehicle mass [kg] (Table 3: 100).
+    m_l : float
+        Link mass [kg] (Table 3: 20); may be varied at run time (Eq. 36).
+    l_v : float
+        Vehicle (sphere) radius [m] (Table 3: 1).
+    l_l : float
+        Link length [m] (Table 3: 1).
+    dia : float
+        Link diameter [m] (READING.md §2: 0.1), sets the link volume
+        ``V_l = π (dia/2)² l_l``.
+    E : tuple of float
+        Added mass / inertia on ``(x, z, θ, φ)`` [kg, kg, kg m², kg m²]
+        (Table 3: 2, 2, 1, 1).
+    F : tuple of float
+        Quadratic drag coefficients, ``D_i = F_i |q̇_i| q̇_i``
+        [kg/m, kg/m, kg m², kg m²] (Table 3: 5, 5, 1, 1).
+    rho : float
+        Water density [kg/m³] (1000).
+    g : float
+        Gravity [m/s²] (9.81).
+    I_v : float or None
+        Vehicle pitch inertia [kg m²]; ``None`` means Eq. 3,
+        ``(8/15) π ρ l_v⁵``.
+    """
+
+    m_v: float = 100.0
+    m_l: float = 20.0
+    l_v: float = 1.0
+    l_l: float = 1.0
+    dia: float = 0.1
+    E: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0)
+    F: tuple[float, ...] = (5.0, 5.0, 1.0, 1.0)
+    rho: float = 1000.0
+    g: float = 9.81
+    I_v: float | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "m_v", check_positive("m_v", self.m_v, "kg"))
+        set_(self, "m_l", check_positive("m_l", self.m_l, "kg"))
+        set_(self, "l_v", check_positive("l_v", self.l_v, "m"))
+        set_(self, "l_l", check_positive("l_l", self.l_l, "m"))
+        set_(self, "dia", check_positive("dia", self.dia, "m"))
+        set_(self, "E", check_vector("E", self.E, 4, nonnegative=True))
+        set_(self, "F", check_vector("F", self.F, 4, nonnegative=True))
+        set_(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
+        set_(self, "g", check_nonnegative("g", self.g, "m/s^2"))
+        if self.I_v is not None:
+            set_(self, "I_v", check_positive("I_v", self.I_v, "kg m^2"))
+        elif self.rho == 0.0 and self.E[2] == 0.0:
+            raise ConfigError("I_v", "is zero by Eq. 3 when rho = 0; give I_v or E[2] > 0",
+                              "(0, inf) kg m^2")
+
+    @property
+    def vehicle_inertia(self) -> float:
+        """Pitch inertia of the vehicle [kg m²] (``I_v`` or Eq. 3)."""
+        if self.I_v is not None:
+            return self.I_v
+        return 8.0 / 15.0 * math.pi * self.rho * self.l_v**5
+
+    def runtime_values(self) -> dict[str, float]:
+        """Entries of the runtime parameter vector ``p`` by name.
+
+        Returns
+        -------
+        dict of str to float
+        """
+        out = {
+            "m_v": self.m_v, "m_l": self.m_l, "l_v": self.l_v, "l_l": self.l_l,
+            "dia": self.dia, "I_v": self.vehicle_inertia, "rho": self.rho, "g": self.g,
+        }
+        out.update({f"E{i + 1}": v for i, v in enumerate(self.E)})
+        out.update({f"F{i + 1}": v for i, v in enumerate(self.F)})
+        return out
+
+
+PARAM_ORDER = ("m_v", "m_l", "l_v", "l_l", "dia", "I_v", "E1", "E2", "E3", "E4",
+               "F1", "F2", "F3", "F4", "rho", "g")
+
+
+def derive_paper_4dof(energy: str = "exact", restoring: str = "full") -> SymbolicModel:
+    """Derive the 4-DOF model symbolically (READING.md §2).
+
+    Parameters
+    ----------
+    energy : {"exact", "literal"}
+        ``"exact"``: the link's rotational energy uses its absolute rate
+        ``θ̇ + φ̇``; ``"literal"``: Eq. 2 as printed, ``½ I2 φ̇²``.
+    restoring : {"full", "paper"}
+        ``"full"``: ``h = ∂u/∂q``; ``"paper"``: only ``h3`` (vehicle's net
+        weight on heave) and ``h8`` (link on the joint), Eq. 15–17.
+
+    Returns
+    -------
+    SymbolicModel
+    """
+    P = {name: sp.Symbol(name, real=True) for name in PARAM_ORDER}
+    x, z, th, ph = q = sp.symbols("x z pitch joint", real=True)
+    qd = sp.symbols("xd zd pitchd jointd", real=True)
+    xd, zd, thd, phd = qd
+    m_v, m_l, l_v, l_l, dia, I_v = (P[k] for k in ("m_v", "m_l", "l_v", "l_l", "dia", "I_v"))
+    rho, g = P["rho"], P["g"]
+    E = [P[f"E{i}"] for i in range(1, 5)]
+    F = [P[f"F{i}"] for i in range(1, 5)]
+
+    # Link centre of mass in the world (pivot at body point (l_v, 0)).
+    cx = x + l_v * sp.cos(th) + l_l / 2 * sp.cos(th + ph)
+    cz = z + l_v * sp.sin(th) + l_l / 2 * sp.sin(th + ph)
+    cxd = sum(sp.diff(cx, a) * b for a, b in zip(q, qd))
+    czd = sum(sp.diff(cz, a) * b for a, b in zip(q, qd))
+    I_l = m_l * l_l**2 / 12  # uniform rod, READING.md §2
+    half = sp.Rational(1, 2)
+    link_rate = thd + phd if energy == "exact" else phd
+    T = (half * (m_v + E[0]) * xd**2 + half * (m_v + E[1]) * zd**2
+         + half * (I_v + E[2]) * thd**2 + half * E[3] * phd**2
+         + half * m_l * (cxd**2 + czd**2) + half * I_l * link_rate**2)
+    V_v = sp.Rational(4, 3) * sp.pi * l_v**3
+    V_l = sp.pi * (dia / 2) ** 2 * l_l
+    u = (m_v - rho * V_v) * g * z + (m_l - rho * V_l) * g * cz
+    h = None
+    if restoring == "paper":
+        h = sp.Matrix([0, (m_v - rho * V_v) * g, 0, sp.diff(u, ph)])
+    D = sp.Matrix([F[i] * sp.Abs(v) * v for i, v in enumerate(qd)])
+    return lagrange(T, u, D, q, qd, tuple(P[k] for k in PARAM_ORDER), h=h,
+                    extra={"energy": energy, "restoring": restoring})
+
+
+def paper_4dof(*, energy: str = "exact", restoring: str = "full",
+               params: Paper4DOFParams | None = None, **overrides: Any) -> Model:
+    """The paper's 4-DOF case study with Table 3 values (READING.md §2).
+
+    Parameters
+    ----------
+    energy : {"exact", "literal"}
+        Rotational energy of the link: exact (default, ours) or Eq. 2 as
+        printed (the paper's).
+    restoring : {"full", "paper"}
+        ``h = ∂u/∂q`` in full (default, ours) or truncated to h3 and h8 as in
+        Eq. 15 (the paper's).
+    params : Paper4DOFParams, optional
+        Complete parameter set; keyword overrides are applied on top of it.
+    **overrides
+        Fields of :class:`Paper4DOFParams`, e.g. ``m_l=25.0``.
+
+    Returns
+    -------
+    Model
+        ``n = 4``, ``names = ("x", "z", "pitch", "joint")``.
+    """
+    if energy not in ENERGY_CHOICES:
+        raise ConfigError("energy", f"unknown choice {energy!r}", ", ".join(ENERGY_CHOICES))
+    if restoring not in RESTORING_CHOICES:
+        raise ConfigError("restoring", f"unknown choice {restoring!r}",
+                          ", ".join(RESTORING_CHOICES))
+    base = params if params is not None else Paper4DOFParams()
+    fields = {f.name for f in dataclasses.fields(Paper4DOFParams)}
+    for k in overrides:
+        if k not in fields:
+            raise ConfigError(k, "unknown parameter of paper-4dof", ", ".join(sorted(fields)))
+    prm = dataclasses.replace(base, **overrides)
+    structure = {"model": "paper-4dof", "energy": energy, "restoring": restoring,
+                 "params": list(PARAM_ORDER)}
+    st = get_structure(structure, lambda: derive_paper_4dof(energy, restoring),
+                       angular=(False, False, True, True))
+    return Model(st, prm)
