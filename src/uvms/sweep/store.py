@@ -1,0 +1,352 @@
+"""The on-disk sweep: manifest, Parquet parts, traces.
+
+Layout of an output folder::
+
+    DIR/manifest.json          spec (normalised), its digest, run count, state
+    DIR/part-00001.parquet     rows of finished runs, in the order they finished
+    DIR/part-00002.parquet     ...
+    DIR/traces/run-0000017.npz full time series of the runs the spec selects
+
+Every file is written to a temporary name in its folder and moved into place
+with :func:`os.replace`, so a sweep killed at any instant leaves only complete
+parts (plus perhaps a stray ``.tmp`` file, removed on resume).  A run is
+finished exactly when its row is in some part; resuming runs the others.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import re
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from uvms import __version__
+from uvms.errors import ConfigError, FileFormatError
+
+__all__ = ["SweepStore", "read_results", "read_manifest"]
+
+MANIFEST = "manifest.json"
+PART_RE = re.compile(r"^part-(\d{5,})\.parquet$")
+#: Leading columns of the table, in this order.
+FIXED_COLUMNS = ("run_id", "status", "message", "seed", "attempts", "time", "elapsed")
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read ``manifest.json`` of a sweep folder.
+
+    Parameters
+    ----------
+    folder : str or path
+        The sweep's output folder.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ConfigError
+        If the folder holds no sweep.
+    FileFormatError
+        If the manifest is not valid JSON.
+    """
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        raise ConfigError("DIR", f"no sweep in {folder} (missing {MANIFEST})")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(str(path), exc.lineno, exc.msg) from None
+
+
+class SweepStore:
+    """A sweep's output folder.
+
+    Parameters
+    ----------
+    folder : str or path
+        The folder (created if missing).
+    """
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+
+    # ------------------------------------------------------------ manifest
+    @property
+    def manifest_path(self) -> Path:
+        """Path of the manifest file."""
+        return self.folder / MANIFEST
+
+    def exists(self) -> bool:
+        """Whether the folder already holds a sweep."""
+        return self.manifest_path.is_file()
+
+    def parts(self) -> list[Path]:
+        """Finished part files in number order."""
+        if not self.folder.is_dir():
+            return []
+        found = []
+        for p in self.folder.iterdir():
+            m = PART_RE.match(p.name)
+            if m:
+                found.append((int(m.group(1)), p))
+        return [p for _, p in sorted(found)]
+
+    def write_manifest(self, spec_dict: dict[str, Any], digest: str, n_runs: int,
+                       param_columns: Sequence[str], grid_keys: Sequence[str], **state: Any) -> None:
+        """Write (or rewrite) the manifest atomically.
+
+        Parameters
+        ----------
+        spec_dict : dict
+            The normalised spec.
+        digest : str
+            Its digest.
+        n_runs : int
+            Number of runs the spec describes.
+        param_columns : sequence of str
+            Output columns of the varied parameters.
+        grid_keys : sequence of str
+            Parameter columns that are grid axes (for the success map).
+        **state
+            Extra entries (``complete``, counts, timings).
+        """
+        self.folder.mkdir(parents=True, exist_ok=True)
+        data = {
+            "format": "uvms-sweep/1",
+            "uvms_version": __version__,
+            "spec_digest": digest,
+            "n_runs": int(n_runs),
+            "param_columns": list(param_columns),
+            "grid_columns": list(grid_keys),
+            "spec": spec_dict,
+            "updated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            **state,
+        }
+        _atomic_write_bytes(self.manifest_path, (json.dumps(data, indent=2) + "\n").encode())
+
+    def manifest(self) -> dict[str, Any]:
+        """The manifest's content."""
+        return read_manifest(self.folder)
+
+    def clean_temporaries(self) -> int:
+        """Delete ``.tmp`` files left by a killed writer; return how many."""
+        count = 0
+        for folder in (self.folder, self.folder / "traces"):
+            if folder.is_dir():
+                for p in folder.iterdir():
+                    if p.name.startswith(".") and p.name.endswith(".tmp"):
+                        p.unlink(missing_ok=True)
+                        count += 1
+        return count
+
+    # -------------------------------------------------------------- reading
+    def finished_ids(self) -> np.ndarray:
+        """Sorted unique run ids already written (reads only that column).
+
+        Returns
+        -------
+        numpy.ndarray of int64
+        """
+        chunks = [pq.read_table(p, columns=["run_id"]).column("run_id").to_numpy() for p in self.parts()]
+        if not chunks:
+            return np.zeros(0, dtype=np.int64)
+        return np.unique(np.concatenate(chunks).astype(np.int64))
+
+    def next_part_number(self) -> int:
+        """Number of the next part file."""
+        parts = self.parts()
+        if not parts:
+            return 1
+        return int(PART_RE.match(parts[-1].name).group(1)) + 1  # type: ignore[union-attr]
+
+    def read(self, columns: Sequence[str] | None = None) -> pd.DataFrame:
+        """Read every part into one DataFrame sorted by ``run_id``.
+
+        Parameters
+        ----------
+        columns : sequence of str, optional
+            Only these columns (those absent from a part come out as missing).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        frames = []
+        for p in self.parts():
+            if columns is None:
+                frames.append(pq.read_table(p).to_pandas())
+            else:
+                have = set(pq.read_schema(p).names)
+                frames.append(pq.read_table(p, columns=[c for c in columns if c in have]).to_pandas())
+        if not frames:
+            return pd.DataFrame(columns=list(columns or FIXED_COLUMNS))
+        df = pd.concat(frames, ignore_index=True, sort=False)
+        if "run_id" in df:
+            # A part is written once per run, but keep the table well-defined anyway.
+            df = df.drop_duplicates("run_id", keep="last").sort_values("run_id", kind="stable")
+        return df.reset_index(drop=True)
+
+    # -------------------------------------------------------------- writing
+    def write_part(self, number: int, rows: Sequence[dict[str, Any]], param_columns: Sequence[str]) -> Path:
+        """Write one part atomically.
+
+        Parameters
+        ----------
+        number : int
+            Part number.
+        rows : sequence of dict
+            Rows (fixed columns, parameters, metrics).
+        param_columns : sequence of str
+            Parameter columns, placed after the fixed ones.
+
+        Returns
+        -------
+        pathlib.Path
+        """
+        metric_cols: list[str] = []
+        seen = set(FIXED_COLUMNS) | set(param_columns)
+        for row in rows:
+            for k in row:
+                if k not in seen:
+                    seen.add(k)
+                    metric_cols.append(k)
+        order = [*FIXED_COLUMNS, *param_columns, *metric_cols]
+        arrays = {}
+        for col in order:
+            values = [row.get(col) for row in rows]
+            if col in metric_cols:
+                arrays[col] = pa.array(values, type=pa.float64())
+            else:
+                arrays[col] = pa.array(values)
+        table = pa.table(arrays)
+        path = self.folder / f"part-{number:05d}.parquet"
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+        return path
+
+    def write_trace(self, run_id: int, arrays: dict[str, np.ndarray]) -> Path:
+        """Save one run's full time series as ``traces/run-NNNNNNN.npz``.
+
+        Parameters
+        ----------
+        run_id : int
+            The run.
+        arrays : dict of numpy.ndarray
+            Time series by name.
+
+        Returns
+        -------
+        pathlib.Path
+        """
+        folder = self.folder / "traces"
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"run-{int(run_id):07d}.npz"
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+        return path
+
+
+class PartWriter:
+    """Buffer finished rows and write them as parts by size or by age.
+
+    Parameters
+    ----------
+    store : SweepStore
+        Where to write.
+    param_columns : sequence of str
+        Parameter columns.
+    chunk_rows : int
+        Write a part when this many rows are buffered.
+    flush_seconds : float
+        Or when the oldest buffered row is this old.
+    """
+
+    def __init__(self, store: SweepStore, param_columns: Sequence[str],
+                 chunk_rows: int = 1000, flush_seconds: float = 10.0) -> None:
+        self.store = store
+        self.param_columns = tuple(param_columns)
+        self.chunk_rows = max(1, int(chunk_rows))
+        self.flush_seconds = float(flush_seconds)
+        self.number = store.next_part_number()
+        self.rows: list[dict[str, Any]] = []
+        self.since = time.monotonic()
+        self.written = 0
+
+    def add(self, rows: Iterable[dict[str, Any]]) -> None:
+        """Buffer rows and write a part if the buffer is full or old."""
+        if not self.rows:
+            self.since = time.monotonic()
+        self.rows.extend(rows)
+        if len(self.rows) >= self.chunk_rows or time.monotonic() - self.since >= self.flush_seconds:
+            self.flush()
+
+    def tick(self) -> None:
+        """Write the buffer if it has grown old (call while waiting)."""
+        if self.rows and time.monotonic() - self.since >= self.flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write whatever is buffered."""
+        while self.rows:
+            chunk, self.rows = self.rows[: self.chunk_rows], self.rows[self.chunk_rows:]
+            self.store.write_part(self.number, chunk, self.param_columns)
+            self.number += 1
+            self.written += len(chunk)
+        self.since = time.monotonic()
+
+
+def read_results(folder: str | os.PathLike[str], columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """Read a sweep's table: one row per finished run, sorted by ``run_id``.
+
+    Parameters
+    ----------
+    folder : str or path
+        The sweep's output folder.
+    columns : sequence of str, optional
+        Only these columns.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    store = SweepStore(folder)
+    read_manifest(folder)
+    return store.read(columns)
+
+
+def iter_parts(folder: str | os.PathLike[str]) -> Iterator[pd.DataFrame]:
+    """Yield the parts of a sweep one at a time (for tables too big to hold).
+
+    Parameters
+    ----------
+    folder : str or path
+        The sweep's output folder.
+
+    Yields
+    ------
+    pandas.DataFrame
+    """
+    for p in SweepStore(folder).parts():
+        yield pq.read_table(p).to_pandas()
