@@ -1,0 +1,147 @@
+"""A tiny document model rendered both as Markdown and as one self-contained HTML page.
+
+The reproduction report is built once as a list of blocks (headings, paragraphs, bullet
+lists, tables, figures) and rendered twice, so the Markdown and HTML versions always say
+the same thing.  Inline markup is limited to ``**bold**`` and ```code```.  In HTML,
+figures are embedded as base64 ``data:`` URIs, so the page has no external resource.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+_BOLD = re.compile(r"\*\*(.+?)\*\*")
+_CODE = re.compile(r"`([^`]+)`")
+
+_CSS = """
+body { font-family: system-ui, sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em;
+       line-height: 1.45; color: #222; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+th { background: #eee; }
+code { background: #f3f3f3; padding: 0 0.2em; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #555; }
+.verdict { font-weight: bold; }
+"""
+
+
+def _inline_html(text: str) -> str:
+    out = html.escape(text, quote=False)
+    out = _CODE.sub(lambda m: f"<code>{m.group(1)}</code>", out)
+    return _BOLD.sub(lambda m: f"<strong>{m.group(1)}</strong>", out)
+
+
+def _md_cell(text: object) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+@dataclass
+class Document:
+    """An ordered list of blocks with Markdown and HTML renderers.
+
+    Parameters
+    ----------
+    title : str
+        The document's title (first heading, HTML ``<title>``).
+    """
+
+    title: str
+    blocks: list[tuple[str, object]] = field(default_factory=list)
+
+    def heading(self, text: str, level: int = 2) -> None:
+        """Append a heading of ``level`` (2 = section)."""
+        self.blocks.append(("heading", (level, text)))
+
+    def para(self, text: str) -> None:
+        """Append a paragraph."""
+        self.blocks.append(("para", text))
+
+    def bullets(self, items: list[str]) -> None:
+        """Append a bullet list."""
+        if items:
+            self.blocks.append(("bullets", list(items)))
+
+    def table(self, header: list[str], rows: list[list[object]]) -> None:
+        """Append a table (cells are converted with ``str``)."""
+        self.blocks.append(("table", (list(header), [list(r) for r in rows])))
+
+    def figure(self, path: str | os.PathLike[str], caption: str) -> None:
+        """Append a PNG figure read from ``path`` when rendering."""
+        self.blocks.append(("figure", (Path(path), caption)))
+
+    def to_markdown(self, base: str | os.PathLike[str]) -> str:
+        """Render as Markdown; figure paths are written relative to ``base``.
+
+        Parameters
+        ----------
+        base : path-like
+            Folder the Markdown file will be written to.
+
+        Returns
+        -------
+        str
+        """
+        base = Path(base)
+        out = [f"# {self.title}", ""]
+        for kind, data in self.blocks:
+            if kind == "heading":
+                level, text = data
+                out += ["#" * level + " " + text, ""]
+            elif kind == "para":
+                out += [str(data), ""]
+            elif kind == "bullets":
+                out += [f"- {item}" for item in data] + [""]
+            elif kind == "table":
+                header, rows = data
+                out.append("| " + " | ".join(_md_cell(h) for h in header) + " |")
+                out.append("|" + "|".join("---" for _ in header) + "|")
+                out += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
+                out.append("")
+            elif kind == "figure":
+                path, caption = data
+                rel = os.path.relpath(path, base).replace(os.sep, "/")
+                out += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
+        return "\n".join(out).rstrip() + "\n"
+
+    def to_html(self) -> str:
+        """Render as one self-contained HTML page (figures inlined as base64 PNG).
+
+        Returns
+        -------
+        str
+        """
+        out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+               f"<title>{html.escape(self.title)}</title>", f"<style>{_CSS}</style>",
+               "</head><body>", f"<h1>{_inline_html(self.title)}</h1>"]
+        for kind, data in self.blocks:
+            if kind == "heading":
+                level, text = data
+                out.append(f"<h{level}>{_inline_html(text)}</h{level}>")
+            elif kind == "para":
+                out.append(f"<p>{_inline_html(str(data))}</p>")
+            elif kind == "bullets":
+                out.append("<ul>" + "".join(f"<li>{_inline_html(i)}</li>" for i in data) + "</ul>")
+            elif kind == "table":
+                header, rows = data
+                out.append("<table><thead><tr>"
+                           + "".join(f"<th>{_inline_html(str(h))}</th>" for h in header)
+                           + "</tr></thead><tbody>")
+                for r in rows:
+                    out.append("<tr>" + "".join(f"<td>{_inline_html(str(c))}</td>" for c in r)
+                               + "</tr>")
+                out.append("</tbody></table>")
+            elif kind == "figure":
+                path, caption = data
+                b64 = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+                out.append(f'<figure><img alt="{html.escape(caption)}" '
+                           f'src="data:image/png;base64,{b64}">'
+                           f"<figcaption>{_inline_html(caption)}</figcaption></figure>")
+        out.append("</body></html>")
+        return "\n".join(out) + "\n"

@@ -1,0 +1,302 @@
+"""The reproduction report of ``uvms reproduce``: paper claims against our runs.
+
+:func:`build_report` takes the runs (results or run folders read back), the figures
+already written for them, and writes ``report.md`` and a self-contained ``report.html``.
+Every number in the report is computed here from the runs and from the plant model's mass
+matrix; the paper's side (its claims, READING.md §1) is quoted.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uvms.analysis.doc import Document
+from uvms.analysis.io import ResultLike, package_versions, write_text_atomic
+from uvms.analysis.report import (
+    ACCEPTABLE_RMSE,
+    _flatten,
+    _get,
+    _poles,
+    claim_fluctuations,
+    claim_slower,
+    claim_smc,
+    claim_tracks,
+    dof_metric,
+    fmt,
+    m_bar_matrix,
+    model_for,
+    status,
+    tde_along_run,
+    tde_analysis,
+)
+
+#: Shipped scenarios that ``uvms reproduce`` runs, in report order.
+REPRODUCE_RUNS = ("paper-fig9-smc", "paper-tdc", "paper-fig10", "paper-fig10-calibrated",
+                  "paper-fig11", "paper-fig11-calibrated")
+
+#: Extra run of ``uvms reproduce`` that isolates the effect of L: (run name, scenario,
+#: overrides) — the calibrated Fig. 10 set (no disturbance) at Fig. 11's sample time.
+L_ABLATION = ("paper-fig10-calibrated-L0.007", "paper-fig10-calibrated", ["controller.L=0.007"])
+
+#: The paper's claims, quoted from READING.md §1 (last paragraph), with the runs that test them.
+CLAIMS = (
+    ("C1", "Fig. 9", "The SMC with saturation cannot track: pitch diverges temporarily between "
+     "2 and 5 s and the joint leaves its reference after 3 s."),
+    ("C2", "Fig. 10", "The proposed controller tracks all four references \"with acceptable "
+     "precision\" (L = 0.001 s, no disturbance)."),
+    ("C3", "Fig. 10", "... with early fluctuations from the PID surface and fuzzy gains."),
+    ("C4", "Fig. 11", "It stays robust with Q_d = sin(8πt) and varying m_l = 20 + 5 cos t at "
+     "L = 0.007 s."),
+    ("C5", "Fig. 11", "... converging more slowly than at L = 0.001 s."),
+)
+
+_PANEL_CAPTIONS = {"tracking": "(a) trajectory tracking", "errors": "(b) tracking errors",
+                   "tau": "(c) input forces and torques", "kfuzz": "(d) fuzzy gains"}
+
+
+def _calibration_notes() -> Path | None:
+    """``docs/calibration.md`` of a source checkout, if there is one."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        cand = parent / "docs" / "calibration.md"
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _scenario_diff(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[tuple[str, Any, Any]]:
+    fa, fb = _flatten(a), _flatten(b)
+    skip = {"name", "description"}
+    keys = sorted(k for k in set(fa) | set(fb) if k not in skip and fa.get(k) != fb.get(k))
+    return [(k, fa.get(k), fb.get(k)) for k in keys]
+
+
+def _val(x: Any) -> str:
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_val(v) for v in x) + "]"
+    return "–" if x is None else fmt(x) if isinstance(x, (int, float)) else str(x)
+
+
+def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
+    doc.heading("How M̄ and L set the time-delay estimator's convergence")
+    doc.para(
+        "The TDC laws (Eq. 28 and 31) estimate the unknown dynamics from the previous sample, "
+        "`Ĥ = τ(t−L) − M̄ q̈(t−L)` (Eq. 27). Inserting the law into the plant `M q̈ + N = τ` gives, "
+        "for the error `ε = u − q̈` between the commanded and the actual acceleration, "
+        "`ε_k = (I − M⁻¹M̄)(ε_{k−1} + u_k − u_{k−1}) + M⁻¹(N_k − N_{k−1})`: each sample the "
+        "previous error is multiplied by `A = I − M⁻¹M̄`. The estimate converges when the "
+        "spectral radius of A is below 1 (Eq. 30), with time constants `−L/ln|λ(A)|`; per "
+        "degree of freedom, ignoring the coupling in M, `≈ L·M_ii/M̄_ii`. A small M̄ is always "
+        "stable but slow; M̄ > 2M diverges. The tables evaluate this with the mass matrix of "
+        "the model each run used, at its initial state q(0), and along the states it visited.")
+    for name, r in runs.items():
+        M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
+        L = _get(r.scenario, "controller.L")
+        if M_bar is None or L is None:
+            continue
+        try:
+            model = model_for(r.scenario)
+            q0 = np.asarray(r.q)[0] if np.asarray(r.q).shape[0] else np.zeros(len(r.names))
+            M = model.mass_matrix(q0)
+        except Exception as exc:  # the report states what it could not compute
+            doc.para(f"`{name}`: mass matrix not available ({exc}).")
+            continue
+        a = tde_analysis(M, M_bar, float(L))
+        along = tde_along_run(model, r, M_bar)
+        duration = _get(r.scenario, "duration")
+        doc.heading(f"`{name}` (L = {fmt(L)} s)", 3)
+        rows = []
+        for i, dof in enumerate(r.names):
+            rows.append([dof, fmt(M[i, i]), fmt(M_bar[i, i]), fmt(a["ratio"][i], 3),
+                         fmt(a["factor"][i], 6), fmt(a["tau_approx"][i], 3), fmt(a["tau"][i], 3),
+                         "yes" if 0 < M_bar[i, i] < 2 * M[i, i] else "no"])
+        doc.table(["dof", "M_ii(q0)", "M̄_ii", "M̄_ii/M_ii", "factor per sample",
+                   "L·M_ii/M̄_ii [s]", "−L/ln|1−M̄_ii/M_ii| [s]", "0 < M̄_ii < 2M_ii"], rows)
+        slow = a["eig_tau"][0] if len(a["eig_tau"]) else math.nan
+        text = (f"Spectral radius of A at q(0): {fmt(a['spectral_radius'], 6)}, ‖A‖₂ = "
+                f"{fmt(a['norm2'], 6)}; slowest estimator time constant {fmt(slow, 3)} s")
+        if duration:
+            text += (f" against a {fmt(duration)} s run ({fmt(slow / float(duration), 3)} run "
+                     "lengths)")
+        text += (f". Along the run: max spectral radius {fmt(along['max_spectral_radius'], 6)}, "
+                 f"max ‖A‖₂ {fmt(along['max_norm2'], 6)}; smallest eigenvalue of M "
+                 f"α = {fmt(along['min_alpha'], 4)}, so `M̄ = γI` needs 0 < γ < "
+                 f"{fmt(2 * along['min_alpha'], 4)} (Eq. 30).")
+        doc.para(text)
+        poles = _poles(_get(r.scenario, "controller.k_D"), _get(r.scenario, "controller.k_P"),
+                       len(r.names))
+        if poles:
+            slowest = max(p[0] for p in poles)
+            doc.para(f"Target error dynamics `ë + k_D ė + k_P e = 0` (Eq. 26): slowest pole "
+                     f"{fmt(slowest, 3)} s⁻¹ (time constant {fmt(-1 / slowest if slowest < 0 else math.inf, 3)} s)"
+                     ", so even with a perfect estimate an initial error decays that slowly "
+                     "unless the sliding terms act.")
+
+
+def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
+    """Explanations, with numbers computed from the runs and the model."""
+    out: list[str] = []
+    if claim == "C1" and "paper-fig9-smc" in runs:
+        r = runs["paper-fig9-smc"]
+        ctrl = _get(r.scenario, "controller", {}) or {}
+        out.append("Our SMC baseline is designed on the rigid-body model without hydrodynamic "
+                   "and restoring terms (READING.md §3, our default), as the paper argues: the "
+                   "switching gain must then cover everything left out.")
+        try:
+            model = model_for(r.scenario)
+            h = model.restoring(np.asarray(r.q)[0])
+            parts = [f"{d} {fmt(h[i], 4)}" for i, d in enumerate(r.names)]
+            out.append("Restoring forces at q(0) that the SMC does not model: "
+                       + ", ".join(parts) + " (N or N·m)"
+                       + (f"; its switching gain K = {_val(ctrl.get('K'))}." if "K" in ctrl else "."))
+        except Exception as exc:
+            out.append(f"(model not available: {exc})")
+        out.append("The paper's model and SMC gains are not fully given (Figs. 5–6 and the SMC "
+                   "design are images or missing), so the time of the excursions is not "
+                   "expected to match to the second.")
+    if claim in ("C2", "C4"):
+        lit = "paper-fig10" if claim != "C4" else "paper-fig11"
+        cal = lit + "-calibrated"
+        if lit in runs:
+            r = runs[lit]
+            out.append(f"The literal set `{lit}` uses M̄ = {_val(_get(r.scenario, 'controller.M_bar'))} "
+                       f"and L = {fmt(_get(r.scenario, 'controller.L'))} s; see the estimator "
+                       "analysis below for the time constants this gives against the model's "
+                       "mass matrix (pitch's M_33 is dominated by the sphere's inertia, Eq. 3).")
+        if lit in runs and cal in runs:
+            diff = _scenario_diff(runs[lit].scenario, runs[cal].scenario)
+            if diff:
+                out.append(f"`{cal}` differs from `{lit}` in: "
+                           + "; ".join(f"`{k}` {_val(a)} → {_val(b)}" for k, a, b in diff) + ".")
+    if claim == "C3":
+        out.append("Part of the early activity is the 1 m initial heave error (q(0) = 0, z_d(0) = 1) "
+                   "and the fast start of the pitch/joint references, not only the sliding "
+                   "terms; the paper does not separate the two.")
+    if claim == "C5":
+        out.append("Figs. 10 and 11 differ in L *and* in the disturbances, so the literal pair "
+                   f"confounds them; the extra run `{L_ABLATION[0]}` changes only L. With the same "
+                   "M̄, the estimator's time constants scale with L (analysis below).")
+    return out
+
+
+def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str],
+                 figures: Mapping[str, Mapping[str, Path]] | None = None,
+                 failures: Mapping[str, str] | None = None,
+                 compare_figures: Sequence[tuple[Path, str]] = ()) -> dict[str, Path]:
+    """Write ``report.md`` and the self-contained ``report.html`` into ``out_dir``.
+
+    Parameters
+    ----------
+    runs : mapping of str to Result-like
+        Runs by scenario name (``paper-fig9-smc`` … and :data:`L_ABLATION`'s name).
+    out_dir : path-like
+        Existing folder; run folders are expected as its sub-folders.
+    figures : mapping, optional
+        ``{run name: {panel stem: PNG path}}``.
+    failures : mapping, optional
+        ``{run name: error message}`` for runs that could not be started.
+    compare_figures : sequence of (Path, str)
+        Overlay PNGs with captions.
+
+    Returns
+    -------
+    dict
+        ``{"markdown": path, "html": path}``.
+    """
+    out = Path(out_dir)
+    figures = figures or {}
+    failures = failures or {}
+    doc = Document("Reproduction of Esfahani, Azimirad & Danesh (2015) with uvms")
+    versions = package_versions()
+    doc.para(f"Generated {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by "
+             "`uvms reproduce` with " + ", ".join(f"{k} {v}" for k, v in versions.items())
+             + ". Every number below is computed from the runs in this folder at report time.")
+    doc.para("Our threshold for the paper's \"acceptable precision\" (the paper gives none): "
+             + ", ".join(f"RMSE after the transient ≤ {fmt(v)} {'m' if k == 'linear' else 'rad'}"
+                         f" for {k} coordinates" for k, v in ACCEPTABLE_RMSE.items()) + ".")
+
+    doc.heading("Runs")
+    rows = []
+    all_dofs: list[str] = []
+    for r in runs.values():
+        all_dofs += [d for d in r.names if d not in all_dofs]
+    for name, r in runs.items():
+        rows.append([f"`{name}`", _val(_get(r.scenario, "controller.type")),
+                     fmt(_get(r.scenario, "controller.L")),
+                     _val(_get(r.scenario, "controller.M_bar")),
+                     _val(_get(r.scenario, "disturbance.type")), status(r)]
+                    + [fmt(dof_metric(r, d, "rmse_after_transient"), 3) for d in all_dofs])
+    for name, msg in failures.items():
+        rows.append([f"`{name}`", "–", "–", "–", "–", f"not run: {msg}"] + ["–"] * len(all_dofs))
+    doc.table(["scenario", "controller", "L [s]", "M̄", "disturbance", "status"]
+              + [f"RMSE after transient {d}" for d in all_dofs], rows)
+
+    doc.heading("Claims of the paper and what we measured")
+    tests = {
+        "C1": lambda: claim_smc(runs["paper-fig9-smc"]) if "paper-fig9-smc" in runs else None,
+        "C2": lambda: _maybe(claim_tracks, runs, ("paper-fig10", "paper-fig10-calibrated")),
+        "C3": lambda: _maybe(claim_fluctuations, runs, ("paper-fig10", "paper-fig10-calibrated")),
+        "C4": lambda: _maybe(claim_tracks, runs, ("paper-fig11", "paper-fig11-calibrated")),
+        "C5": lambda: _slower(runs),
+    }
+    for cid, fig, text in CLAIMS:
+        doc.heading(f"{cid} ({fig})", 3)
+        doc.para(f"**Paper:** {text}")
+        res = tests[cid]()
+        if res is None:
+            doc.para("**Measured:** the runs this claim needs are missing.")
+            continue
+        measured, verdict = res
+        doc.para("**Measured:**")
+        doc.bullets(measured)
+        doc.para(f"**Verdict:** {verdict}.")
+        why = _why(cid, runs)
+        if why:
+            doc.para("**Why they differ / what explains it:**")
+            doc.bullets(why)
+
+    _tde_section(doc, runs)
+
+    notes = _calibration_notes()
+    if notes is not None:
+        doc.heading("Calibration notes (docs/calibration.md)")
+        for chunk in notes.read_text(encoding="utf-8").split("\n\n"):
+            chunk = chunk.strip()
+            if chunk and not chunk.startswith("#"):
+                doc.para(chunk.replace("\n", " "))
+            elif chunk.startswith("#"):
+                doc.heading(chunk.lstrip("#").strip(), 3)
+
+    doc.heading("Figures")
+    for name, stems in figures.items():
+        doc.heading(f"`{name}` — {status(runs[name]) if name in runs else ''}", 3)
+        for stem, path in stems.items():
+            doc.figure(path, f"{name}: {_PANEL_CAPTIONS.get(stem, stem)}")
+    for path, caption in compare_figures:
+        doc.figure(path, caption)
+
+    md = write_text_atomic(out / "report.md", doc.to_markdown(out))
+    page = write_text_atomic(out / "report.html", doc.to_html())
+    return {"markdown": md, "html": page}
+
+
+def _maybe(fn, runs: Mapping[str, ResultLike], names: Sequence[str]):
+    present = [(n, runs[n]) for n in names if n in runs]
+    return fn(present) if present else None
+
+
+def _slower(runs: Mapping[str, ResultLike]):
+    pairs = []
+    for a, b in (("paper-fig10", "paper-fig11"),
+                 ("paper-fig10-calibrated", "paper-fig11-calibrated"),
+                 ("paper-fig10-calibrated", L_ABLATION[0])):
+        if a in runs and b in runs:
+            pairs.append((a, runs[a], b, runs[b]))
+    return claim_slower(pairs) if pairs else None

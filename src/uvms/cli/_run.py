@@ -1,0 +1,350 @@
+"""``uvms run``, ``uvms compare`` and ``uvms reproduce``: run scenarios, write files and reports.
+
+- ``uvms run SCENARIO --out DIR [--set key=value ...] [--no-plots]`` runs one scenario (a
+  shipped name such as ``paper-fig10`` or a TOML file) and writes ``timeseries.csv``,
+  ``metrics.json``, ``scenario.toml`` and the paper-style figures into ``DIR``.
+- ``uvms compare A B ... [--out DIR]`` puts runs side by side; each argument is a run folder
+  written by ``uvms run`` or a scenario (then it is run).  Prints a metrics table and, with
+  ``--out``, writes overlay figures.
+- ``uvms reproduce --out DIR`` runs every paper study, literal and calibrated, and writes a
+  report (Markdown and one self-contained HTML page).
+
+See ``docs/cli.md``.  Scenarios and ``--set`` values are validated before anything is
+written; every file is written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from uvms.analysis.reproduce import L_ABLATION as ABLATION
+from uvms.analysis.reproduce import REPRODUCE_RUNS
+from uvms.errors import ConfigError, UVMSError
+
+ABLATION_NAME = ABLATION[0]
+
+
+# --------------------------------------------------------------------------- running
+def check_overrides(items: Sequence[str] | None) -> list[str]:
+    """Check that each ``--set`` item has the form ``key=value`` with a dotted key.
+
+    Parameters
+    ----------
+    items : sequence of str or None
+        Raw ``--set`` arguments.
+
+    Returns
+    -------
+    list of str
+        The items, stripped.
+
+    Raises
+    ------
+    ConfigError
+        Naming the malformed item.
+    """
+    out = []
+    for raw in items or ():
+        key, sep, value = raw.partition("=")
+        key = key.strip()
+        if not sep or not key or not value.strip():
+            raise ConfigError("--set", f"expected KEY=VALUE, got {raw!r}",
+                              "e.g. controller.L=0.007")
+        out.append(f"{key}={value.strip()}")
+    return out
+
+
+def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
+    """Load, validate and override a scenario without running it.
+
+    Parameters
+    ----------
+    scenario : str
+        Shipped name or path to a TOML file.
+    overrides : sequence of str
+        ``key=value`` items.
+
+    Returns
+    -------
+    dict
+        The resolved scenario.
+
+    Raises
+    ------
+    UVMSError
+        From the scenario loader (unknown name, bad file, bad value).
+    """
+    from uvms import scenarios
+
+    return scenarios.load(scenario, overrides=list(overrides) or None).to_dict()
+
+
+class _Progress:
+    """Adapts the simulator's progress callback to a tqdm bar over simulated seconds."""
+
+    def __init__(self, label: str, duration: float, enabled: bool) -> None:
+        self.bar = None
+        self.duration = float(duration or 0.0)
+        if enabled and self.duration > 0:
+            from tqdm import tqdm
+
+            # disable=None: the bar shows on a terminal and stays silent when piped.
+            self.bar = tqdm(total=self.duration, desc=label, unit="s", file=sys.stderr,
+                            leave=False, disable=None,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s "
+                                       "[{elapsed}<{remaining}]")
+
+    def __call__(self, *args: float) -> None:
+        if self.bar is None or not args:
+            return
+        done = float(args[0])
+        if len(args) == 1 and self.duration != 1.0 and 0.0 <= done <= 1.0:
+            done *= self.duration  # a fraction
+        self.bar.update(max(0.0, min(done, self.duration) - self.bar.n))
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def simulate(scenario: str, overrides: Sequence[str], label: str = "",
+             progress: bool = True) -> Any:
+    """Run a scenario with ``uvms.run`` (a progress bar when it supports a callback).
+
+    Parameters
+    ----------
+    scenario : str
+        Shipped name or TOML path.
+    overrides : sequence of str
+        ``key=value`` items.
+    label : str
+        Progress-bar label.
+    progress : bool
+        Show a progress bar on a terminal.
+
+    Returns
+    -------
+    uvms.sim.Result
+    """
+    try:
+        from uvms.sim import run
+    except ImportError as exc:
+        raise UVMSError(f"the simulator is not available: {exc}") from None
+    kwargs: dict[str, Any] = {"overrides": list(overrides) or None}
+    bar = None
+    try:
+        params = inspect.signature(run).parameters
+    except (TypeError, ValueError):
+        params = {}
+    if progress and "progress" in params:
+        try:
+            duration = float(resolve(scenario, overrides).get("duration") or 0.0)
+        except UVMSError:
+            duration = 0.0
+        bar = _Progress(label or scenario, duration, True)
+        kwargs["progress"] = bar
+    try:
+        return run(scenario, **kwargs)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+#: Indirection used by the commands (tests may substitute a synthetic simulator).
+SIMULATE: Callable[..., Any] = simulate
+
+
+def _label(result: Any, fallback: str) -> str:
+    return str((getattr(result, "scenario", None) or {}).get("name") or fallback)
+
+
+def _write_outputs(result: Any, folder: Path, label: str, plots: bool) -> list[Path]:
+    from uvms.analysis.io import write_run
+
+    paths = list(write_run(result, folder).values())
+    if plots:
+        from uvms.analysis.plots import plot_run
+
+        paths += plot_run(result, folder, title=label)
+    return paths
+
+
+# --------------------------------------------------------------------------- commands
+def cmd_run(args: argparse.Namespace) -> int:
+    """``uvms run``: one scenario to files."""
+    from uvms.analysis.io import prepare_out_dir
+    from uvms.analysis.report import summary
+
+    overrides = check_overrides(args.overrides)
+    resolved = resolve(args.scenario, overrides)  # bad input fails before anything is written
+    out = prepare_out_dir(args.out)
+    label = str(resolved.get("name") or Path(args.scenario).stem)
+    result = SIMULATE(args.scenario, overrides, label=label, progress=not args.no_progress)
+    paths = _write_outputs(result, out, label, plots=not args.no_plots)
+    print(summary(result, label))
+    elapsed = getattr(result, "elapsed", None)
+    if elapsed is not None:
+        print(f"  simulated in {elapsed:.3g} s (compiled loop)")
+    print(f"wrote {len(paths)} files to {out}")
+    return 0
+
+
+def _load_compare_arg(arg: str, overrides: Sequence[str], progress: bool) -> tuple[Any, str, bool]:
+    """(run, label, was_simulated) for one ``compare`` argument."""
+    from uvms.analysis.io import TIMESERIES, read_run
+
+    path = Path(arg)
+    if path.is_dir():
+        if not (path / TIMESERIES).is_file():
+            raise ConfigError("compare", f"{arg!r} is a folder but not a uvms run folder "
+                              f"(no {TIMESERIES})", "run folders or scenario names")
+        run = read_run(path)
+        return run, run.label, False
+    resolved = resolve(arg, overrides)
+    label = str(resolved.get("name") or path.stem)
+    return SIMULATE(arg, overrides, label=label, progress=progress), label, True
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``uvms compare``: side-by-side metrics and overlay figures."""
+    from uvms.analysis.io import prepare_out_dir, write_text_atomic
+    from uvms.analysis.report import metrics_table
+
+    if len(args.runs) < 2:
+        raise ConfigError("compare", f"needs at least two runs, got {len(args.runs)}",
+                          "two or more run folders or scenarios")
+    overrides = check_overrides(args.overrides)
+    # Validate every scenario argument and the output folder before running anything.
+    for arg in args.runs:
+        if not Path(arg).is_dir():
+            resolve(arg, overrides)
+    out = prepare_out_dir(args.out) if args.out else None
+    loaded = [_load_compare_arg(arg, overrides, not args.no_progress) for arg in args.runs]
+    results = [r for r, _, _ in loaded]
+    labels = _unique([lab for _, lab, _ in loaded], args.runs)
+    names = tuple(results[0].names)
+    for r, lab in zip(results, labels):
+        if tuple(r.names) != names:
+            raise ConfigError("compare", f"{lab} has degrees of freedom {tuple(r.names)}, "
+                              f"{labels[0]} has {names}", "runs of the same model")
+    table = metrics_table(results, labels)
+    print(table)
+    if out is not None:
+        from uvms.analysis.plots import plot_compare
+
+        written = [write_text_atomic(out / "compare.txt", table + "\n")]
+        for (r, _, simulated), lab in zip(loaded, labels):
+            if simulated:  # keep the runs made here, so they can be compared again
+                written += _write_outputs(r, out / _safe(lab), lab, plots=False)
+        written += plot_compare(results, labels, out)
+        print(f"wrote {len(written)} files to {out}")
+    return 0
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in name)
+
+
+def _unique(labels: list[str], args: Sequence[str]) -> list[str]:
+    out = []
+    for i, (lab, arg) in enumerate(zip(labels, args)):
+        if labels.count(lab) > 1:
+            lab = arg if args.count(arg) == 1 else f"{lab}#{i + 1}"
+        out.append(lab)
+    return out
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``uvms reproduce``: every paper study, literal and calibrated, and the report."""
+    from uvms.analysis.io import prepare_out_dir
+    from uvms.analysis.plots import plot_compare
+    from uvms.analysis.reproduce import build_report
+
+    overrides = check_overrides(args.overrides)
+    plan = [(name, name, []) for name in REPRODUCE_RUNS] + [ABLATION]
+    if args.only:
+        known = [p[0] for p in plan]
+        for name in args.only:
+            if name not in known:
+                raise ConfigError("--only", f"unknown study {name!r}", ", ".join(known))
+        plan = [p for p in plan if p[0] in args.only]
+    out = prepare_out_dir(args.out)
+    runs: dict[str, Any] = {}
+    figures: dict[str, dict[str, Path]] = {}
+    failures: dict[str, str] = {}
+    for i, (name, scenario, extra) in enumerate(plan, 1):
+        items = overrides + extra
+        try:
+            resolve(scenario, items)
+        except UVMSError as exc:
+            failures[name] = str(exc)
+            print(f"[{i}/{len(plan)}] {name}: not run: {exc}", file=sys.stderr)
+            continue
+        result = SIMULATE(scenario, items, label=name, progress=not args.no_progress)
+        paths = _write_outputs(result, out / name, name, plots=True)
+        runs[name] = result
+        figures[name] = {p.stem: p for p in paths if p.suffix == ".png"}
+        from uvms.analysis.report import status
+
+        print(f"[{i}/{len(plan)}] {name}: {status(result)}")
+    compare = []
+    for a, b, what in (("paper-fig10", "paper-fig10-calibrated", "literal vs calibrated, Fig. 10"),
+                       ("paper-fig11", "paper-fig11-calibrated", "literal vs calibrated, Fig. 11"),
+                       ("paper-fig10-calibrated", ABLATION_NAME, "calibrated at L = 0.001 vs 0.007 s")):
+        if a in runs and b in runs and tuple(runs[a].names) == tuple(runs[b].names):
+            folder = out / f"compare-{a}-vs-{b}"
+            folder.mkdir(exist_ok=True)
+            for p in plot_compare([runs[a], runs[b]], [a, b], folder):
+                if p.suffix == ".png" and p.stem in ("compare_tracking", "compare_errors"):
+                    compare.append((p, f"{what}: {p.stem.removeprefix('compare_')}"))
+    paths = build_report(runs, out, figures, failures, compare)
+    print(f"report: {paths['markdown']} and {paths['html']}")
+    return 1 if failures else 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``run``, ``compare`` and ``reproduce`` to the ``uvms`` command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The dispatcher's sub-command collection.
+    """
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--set", dest="overrides", action="append", default=[],
+                       metavar="KEY=VALUE",
+                       help="override a scenario value, e.g. controller.L=0.007 (repeatable; "
+                            "values are TOML literals)")
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = subparsers.add_parser("run", help="run one scenario and write its files and figures",
+                              description="Run a scenario (shipped name or TOML file) and write "
+                              "timeseries.csv, metrics.json, scenario.toml and figures.")
+    p.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or TOML path")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--no-plots", action="store_true", help="write no figures")
+    common(p)
+    p.set_defaults(func=cmd_run)
+
+    p = subparsers.add_parser("compare", help="compare runs side by side",
+                              description="Print a side-by-side metrics table of run folders "
+                              "and/or scenarios (which are run) and write overlay figures.")
+    p.add_argument("runs", nargs="+", metavar="RUN", help="run folder or scenario")
+    p.add_argument("--out", metavar="DIR", help="write compare.txt and overlay figures here")
+    common(p)
+    p.set_defaults(func=cmd_compare)
+
+    p = subparsers.add_parser("reproduce", help="run every paper study and write the report",
+                              description="Run the paper's studies (literal and calibrated) "
+                              "and write report.md and a self-contained report.html.")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--only", action="append", metavar="STUDY",
+                   help="run only this study (repeatable): "
+                        + ", ".join(REPRODUCE_RUNS + (ABLATION_NAME,)))
+    common(p)
+    p.set_defaults(func=cmd_reproduce)
