@@ -112,7 +112,7 @@ def success_mask(df: pd.DataFrame, conditions: Sequence[tuple[str, str, float]])
     -------
     numpy.ndarray of bool
     """
-    ok = (df["status"] == "ok").to_numpy()
+    ok = (df["status"] == "ok").to_numpy().copy()
     for metric, op, value in conditions:
         if metric not in df:
             raise ConfigError("--success", f"unknown metric {metric!r}")

@@ -60,7 +60,7 @@ def resolve_run_fn(run_fn: str | Callable[..., Any] | None) -> Callable[..., Any
         return _RESOLVED[name]
     module_name, sep, attr = name.rpartition(":")
     if not sep or not module_name or not attr:
-        raise ConfigError("run_fn", f"bad run function {name!r}", "module:function or file.py:function")
+        raise ConfigError("run_fn", f"bad function name {name!r}", "module:function or file.py:function")
     try:
         if module_name.endswith(".py"):
             path = Path(module_name).resolve()
@@ -163,6 +163,25 @@ def execute_batch(
     return out
 
 
+def _die_with_parent() -> None:
+    """Ask Linux to kill this worker when the driver dies (e.g. ``kill -9``).
+
+    Without it, workers of a killed sweep would wait forever on their task queue.
+    Best effort: silently nothing on other platforms.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover
+        pass
+
+
 def init_worker(run_fn: str | Callable[..., Any] | None = None) -> None:
     """Process-pool initializer: single-threaded numerics, run function resolved.
 
@@ -179,6 +198,7 @@ def init_worker(run_fn: str | Callable[..., Any] | None = None) -> None:
 
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    _die_with_parent()
     try:
         resolve_run_fn(run_fn)
     except Exception:  # reported per run by execute_batch instead
