@@ -112,7 +112,8 @@ def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str
         path = Path(f"{stem}.{fmt}")
         # Fixed metadata keeps reruns byte-identical (no creation date in the files).
         meta = {"Date": None} if fmt == "svg" else {"Software": None}
-        with atomic_path(path) as tmp:
+        # A fixed hash salt makes the SVG element ids reproducible too.
+        with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "uvms"}):
             fig.savefig(tmp, format=fmt, dpi=110, metadata=meta)
         out.append(path)
     return out

@@ -81,7 +81,10 @@ def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
     """
     from uvms import scenarios
 
-    return scenarios.load(scenario, overrides=list(overrides) or None).to_dict()
+    load = getattr(scenarios, "load", None)
+    if load is None:
+        raise UVMSError("scenario loading is not available in this installation")
+    return load(scenario, overrides=list(overrides) or None).to_dict()
 
 
 class _Progress:
@@ -102,9 +105,11 @@ class _Progress:
     def __call__(self, *args: float) -> None:
         if self.bar is None or not args:
             return
-        done = float(args[0])
-        if len(args) == 1 and self.duration != 1.0 and 0.0 <= done <= 1.0:
-            done *= self.duration  # a fraction
+        # The simulator reports ``progress(done, total)`` in control samples.
+        if len(args) >= 2 and float(args[1]) > 0:
+            done = float(args[0]) / float(args[1]) * self.duration
+        else:
+            done = float(args[0]) * self.duration  # a fraction
         self.bar.update(max(0.0, min(done, self.duration) - self.bar.n))
 
     def close(self) -> None:
