@@ -16,6 +16,10 @@ Rows stream to a Parquet dataset as runs finish; an interrupted sweep resumes.
 
 from __future__ import annotations
 
+import sys as _sys
+import types as _types
+from typing import Any
+
 from uvms.sweep.engine import SweepSummary, run_sweep, sweep
 from uvms.sweep.report import make_report, metric_stats
 from uvms.sweep.spec import SweepSpec, load_spec
@@ -31,3 +35,19 @@ __all__ = [
     "SweepSpec",
     "SweepSummary",
 ]
+
+
+class _CallableModule(_types.ModuleType):
+    """This package, callable as :func:`sweep`.
+
+    ``uvms.sweep`` is both this sub-package and the API function: once the
+    sub-package is imported, Python binds the attribute ``uvms.sweep`` to the
+    module, hiding the lazily exported function.  Making the module callable
+    keeps ``uvms.sweep(spec)`` working either way.
+    """
+
+    def __call__(self, spec: Any, out: Any = None, **options: Any) -> Any:
+        return sweep(spec, out, **options)
+
+
+_sys.modules[__name__].__class__ = _CallableModule

@@ -66,7 +66,8 @@ MAX_RUNS = 100_000_000
 #: Largest number of random samples per grid point.
 MAX_SAMPLES = 10_000_000
 #: Column names reserved by the output table (a parameter may not use them).
-RESERVED_COLUMNS = ("run_id", "status", "message", "time", "elapsed", "attempts", "seed")
+#: ("seed" may be varied: its column is then the scenario seed itself).
+RESERVED_COLUMNS = ("run_id", "status", "message", "time", "elapsed", "attempts")
 
 Loader = Callable[[Any, dict[str, Any]], Mapping[str, Any]]
 
@@ -649,7 +650,7 @@ def load_spec(
             raise ConfigError(f"{where}.{item.key}", "name is a reserved output column",
                               "any key except " + ", ".join(RESERVED_COLUMNS))
     metrics_raw = raw.get("metrics", "all")
-    if metrics_raw == "all":
+    if metrics_raw == "all" or metrics_raw is None:  # None: as written by SweepSpec.to_dict
         metrics = None
     elif isinstance(metrics_raw, list) and metrics_raw and all(isinstance(m, str) and m for m in metrics_raw):
         metrics = tuple(metrics_raw)

@@ -229,7 +229,7 @@ class SweepStore:
                 if k not in seen:
                     seen.add(k)
                     metric_cols.append(k)
-        order = [*FIXED_COLUMNS, *param_columns, *metric_cols]
+        order = list(dict.fromkeys([*FIXED_COLUMNS, *param_columns, *metric_cols]))
         arrays = {}
         for col in order:
             values = [row.get(col) for row in rows]

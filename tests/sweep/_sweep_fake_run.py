@@ -12,6 +12,7 @@ Test hooks, all scenario keys:
 - ``fake.fail`` (bool): raise ``ValueError`` (a run that errors);
 - ``fake.crash_marker`` (path): if the file does not exist, create it and kill
   the worker process with ``os._exit`` — a worker dying on the first attempt only;
+- ``fake.crash_always`` (bool): kill the worker process every time;
 - ``fake.sleep`` (s): sleep before returning (to kill a sweep mid-way).
 
 Loaded by file path (``"<this file>:run"``) so every worker process can import it.
@@ -36,7 +37,7 @@ BASE: dict[str, Any] = {
     "plant": {"m": 1.0},
     "controller": {"L": 0.01, "k_P": 5.0, "k_D": 4.0, "M_bar": [1.0, 1.0, 0.1, 0.1]},
     "disturbance": {"amplitude": 0.0},
-    "fake": {"fail": False, "crash_marker": "", "sleep": 0.0},
+    "fake": {"fail": False, "crash_marker": "", "crash_always": False, "sleep": 0.0},
 }
 
 
@@ -91,6 +92,8 @@ def run(base: Any, overrides: dict[str, Any] | None = None) -> FakeResult:
     hooks = sc["fake"]
     if hooks["fail"]:
         raise ValueError("fake failure requested")
+    if hooks["crash_always"]:
+        os._exit(18)
     marker = hooks["crash_marker"]
     if marker and not os.path.exists(marker):
         with open(marker, "w") as fh:
