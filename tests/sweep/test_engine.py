@@ -70,7 +70,7 @@ def test_errors_are_rows_and_metrics_are_filtered(tmp_path, fake):
 def test_unknown_metric_is_refused_before_writing_rows(tmp_path, fake):
     with pytest.raises(ConfigError, match=r"metrics\[1\]: no metric matches 'iae_\*'"):
         sweep({"base": "fake", "metrics": ["rmse_x", "iae_*"], "random": {"n": 3}}, tmp_path / "out", **fake)
-    assert SweepStore(tmp_path / "out").parts() == []
+    assert SweepStore(tmp_path / "out").parts() == [] and not SweepStore(tmp_path / "out").exists()
 
 
 def test_worker_that_dies_once_is_retried(tmp_path, fake):

@@ -275,6 +275,7 @@ def run_sweep(
                               "the same spec, or a new folder")
     elif store.parts():
         raise ConfigError("--out", f"{out} holds sweep parts but no manifest", "an empty or new folder")
+    created = not store.exists()
     store.clean_temporaries()
     done = store.finished_ids()
     grid_cols = [a.column for a in spec.grid]
@@ -297,8 +298,12 @@ def run_sweep(
             size = batch_size or _auto_batch(probe_time, int(missing.size), ex.n_workers)
             _drive(driver, ex, iter(missing.tolist()), size, progress, int(missing.size) + 1)
         writer.flush()
+    except BaseException:
+        writer.flush()  # keep every finished run, whatever stopped us
+        if created and not store.parts():
+            store.manifest_path.unlink(missing_ok=True)  # nothing ran: leave no sweep behind
+        raise
     finally:
-        writer.flush()
         if started:
             ex.close()
     statuses = store.read(["run_id", "status"])

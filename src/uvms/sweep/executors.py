@@ -130,12 +130,14 @@ class DaskExecutor:
         bound to 127.0.0.1 (used when ``scheduler`` is not given).
     processes : bool
         For ``local_workers``: workers as processes (default) or threads.
+    connect_timeout : float
+        Seconds to keep trying to reach ``scheduler``.
     """
 
     name = "dask"
 
     def __init__(self, scheduler: str | None = None, local_workers: int | None = None,
-                 processes: bool = True) -> None:
+                 processes: bool = True, connect_timeout: float = 20.0) -> None:
         if scheduler is None and not local_workers:
             raise ConfigError("--dask-local", "give a scheduler address or a worker count >= 1")
         if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
@@ -145,6 +147,7 @@ class DaskExecutor:
         self.scheduler = scheduler
         self.local_workers = local_workers
         self.processes = processes
+        self.connect_timeout = float(connect_timeout)
         self._cluster: Any = None
         self._client: Any = None
         self.n_workers = int(local_workers or 1)
@@ -157,13 +160,13 @@ class DaskExecutor:
             raise ConfigError("--scheduler", f"dask.distributed is not installed: {exc}") from None
         if self.scheduler is not None:
             try:
-                self._client = Client(self.scheduler, timeout="20s")
-            except OSError as exc:
+                self._client = Client(self.scheduler, timeout=f"{self.connect_timeout}s")
+            except (OSError, TimeoutError) as exc:
                 raise ConfigError("--scheduler", f"cannot connect to {self.scheduler}: {exc}") from None
         else:
             self._cluster = LocalCluster(
                 n_workers=int(self.local_workers), threads_per_worker=1, processes=self.processes,
-                host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                host="127.0.0.1", protocol="tcp://", dashboard_address=None, silence_logs=40,
             )
             self._client = Client(self._cluster)
         info = self._client.scheduler_info()

@@ -1,0 +1,36 @@
+"""Dask executors on loopback give the same table as the embedded one."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from _sweep_helpers import comparable, stability_spec
+from uvms.errors import ConfigError
+from uvms.sweep import sweep
+from uvms.sweep.executors import DaskExecutor
+
+distributed = pytest.importorskip("distributed")
+
+
+def test_dask_local_cluster_and_existing_scheduler_match_local(tmp_path, fake):
+    spec = stability_spec(random={"n": 3, "disturbance.amplitude": {"dist": "normal", "mean": 0.5, "std": 0.2},
+                                  "plant.m": {"dist": "log-uniform", "low": 0.5, "high": 2.0}})
+    local = sweep(spec, tmp_path / "local", workers=2, **fake)
+    # --dask-local N, threads so the test stays quick.
+    threads = sweep(spec, tmp_path / "dask-threads", dask_local=2, dask_processes=False, batch_size=2, **fake)
+    pd.testing.assert_frame_equal(comparable(local), comparable(threads))
+    # --scheduler tcp://127.0.0.1:PORT of a cluster started beforehand, with worker processes.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        remote = sweep(spec, tmp_path / "dask-remote", scheduler=cluster.scheduler_address, **fake)
+    pd.testing.assert_frame_equal(comparable(local), comparable(remote))
+    assert set(local["status"]) == {"ok", "diverged"}
+
+
+def test_unreachable_scheduler_is_a_one_line_error(tmp_path, fake):
+    with pytest.raises(ConfigError, match="--scheduler: cannot connect to tcp://127.0.0.1:9"):
+        sweep(stability_spec(), tmp_path / "o", executor=DaskExecutor("tcp://127.0.0.1:9", connect_timeout=1), **fake)
+    with pytest.raises(ConfigError, match="--scheduler: bad address"):
+        sweep(stability_spec(), tmp_path / "o", scheduler="localhost:8786", **fake)
