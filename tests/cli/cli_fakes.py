@@ -80,7 +80,7 @@ def make_result(name="fake", duration=10.0, dt=0.01, fuzzy=True, smc_like=False,
     k = (np.abs(np.sin(10 * t)) * np.exp(-t))[:, None] * np.ones(4) if fuzzy else np.full((t.size, 4), np.nan)
     diverged = diverge_at is not None
     if diverged:
-        keep = t <= diverge_at
+        keep = t <= diverge_at + dt / 2
         t, ref, q, tau, k = t[keep], ref[keep], q[keep], tau[keep], k[keep]
     transient = 2.0 if duration > 2.0 else duration / 2
     metrics = contract_metrics(t, q, ref, tau, NAMES, transient, diverged,

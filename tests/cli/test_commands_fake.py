@@ -102,14 +102,29 @@ def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path, capsys, fake_sim):
     _one_line_error(capsys, "not a uvms run folder")
 
 
-def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim):
+def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatch):
+    def resolve_without_tdc(scenario, overrides):
+        if scenario == "paper-tdc":
+            raise cli_run.ConfigError("scenario", "no shipped scenario named 'paper-tdc'")
+        return fake_resolve(scenario, overrides)
+
+    monkeypatch.setattr(cli_run, "resolve", resolve_without_tdc)
     out = tmp_path / "rep"
-    assert main(["reproduce", "--out", str(out), "--set", "duration=6", "--no-progress"]) == 0
-    for name in cli_run.REPRODUCE_RUNS + (cli_run.ABLATION_NAME,):
+    only = ["paper-fig9-smc", "paper-tdc", "paper-fig11", "paper-fig11-calibrated"]
+    argv = ["reproduce", "--out", str(out), "--set", "duration=6", "--no-progress"]
+    for name in only:
+        argv += ["--only", name]
+    assert main(argv) == 1  # a study could not be started: reported, status 1
+    assert "paper-tdc: not run" in capsys.readouterr().err
+    for name in ("paper-fig9-smc", "paper-fig11", "paper-fig11-calibrated"):
         assert (out / name / "timeseries.csv").is_file(), name
         assert (out / name / "tracking.png").is_file(), name
+    assert not (out / "paper-fig10").exists()
     md = (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    assert "diverged at t=" in md  # the diverged run appears as such
+    assert "| `paper-fig11` | tdc-tsm-fuzzy | 0.007 |" in md
+    assert "diverged at t=3.6 s" in md  # the synthetic literal Fig. 11 diverges at 0.6 T
+    assert "not run: scenario: no shipped scenario named 'paper-tdc'" in md
+    assert "### C1 (Fig. 9)" in md and "**Verdict:** reproduced." in md  # Fig. 9-like SMC
     assert all(s.startswith("data:") for s in re.findall(r'src="([^"]*)"', page))
-    assert page.count("<img") >= 7 * 3
+    assert page.count("<img") == 3 + 4 + 4 + 2  # run panels (SMC has no k_fuzz) + 2 overlays

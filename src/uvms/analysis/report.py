@@ -250,12 +250,12 @@ def model_for(scenario: Mapping[str, Any]):
     Exception
         Whatever the model factory raises (the report catches it and says so).
     """
-    try:  # the simulator's own construction, when it provides one
-        from uvms.sim import model_from_scenario  # type: ignore[attr-defined]
+    try:  # the simulator's own construction, so the report sees the plant the run used
+        from uvms.sim.run import resolve_model
     except ImportError:
-        model_from_scenario = None
-    if model_from_scenario is not None:
-        return model_from_scenario(scenario)
+        resolve_model = None
+    if resolve_model is not None and isinstance(_get(scenario, "plant"), Mapping):
+        return resolve_model(scenario["plant"])
     import dataclasses
 
     import uvms.model as um
