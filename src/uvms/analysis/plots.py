@@ -112,9 +112,11 @@ def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str
         path = Path(f"{stem}.{fmt}")
         # Fixed metadata keeps reruns byte-identical (no creation date in the files).
         meta = {"Date": None} if fmt == "svg" else {"Software": None}
+        # zlib level 3 instead of 6: a third of the PNG time for files ~10 % larger.
+        extra = {"pil_kwargs": {"compress_level": 3}} if fmt == "png" else {}
         # A fixed hash salt makes the SVG element ids reproducible too.
         with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "uvms"}):
-            fig.savefig(tmp, format=fmt, dpi=110, metadata=meta)
+            fig.savefig(tmp, format=fmt, dpi=110, metadata=meta, **extra)
         out.append(path)
     return out
 
@@ -149,7 +151,6 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
             if kind == "q":
                 ax.plot(t, ref[:, i], color="k", ls="--", lw=1.0, label="reference")
                 ax.plot(t, data[:, i], color="tab:blue", lw=1.2, label="actual")
-                ax.legend(fontsize=7, loc="lower right")
             else:
                 ax.plot(t, data[:, i], color="tab:blue", lw=1.0)
                 if kind == "e":
@@ -158,6 +159,9 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
             ax.set_xlabel("t [s]")
             ax.set_ylabel(_ylabel(kind, name))
             ax.grid(True, lw=0.3)
+        if kind == "q":  # one legend for the figure, in the title row, off the data
+            fig.legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7,
+                       ncol=2, frameon=False)
         figs[stem] = fig
     return figs
 
@@ -171,7 +175,7 @@ def plot_run(result: ResultLike, out_dir: str | os.PathLike[str], title: str = "
     result : Result-like
         The run (see module docstring).
     out_dir : path-like
-        Existing folder.
+        Folder (created if missing).
     title : str
         Appended to each figure's title.
     formats : sequence of str
@@ -184,6 +188,7 @@ def plot_run(result: ResultLike, out_dir: str | os.PathLike[str], title: str = "
         and ``kfuzz.*`` when present).
     """
     out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for stem, fig in run_figures(result, title).items():
         written += save_figure(fig, out / stem, formats)
@@ -204,7 +209,7 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
     labels : sequence of str
         Legend label of each run.
     out_dir : path-like
-        Existing folder.
+        Folder (created if missing).
     formats : sequence of str
         File formats.
 
@@ -217,6 +222,7 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
         return []
     names = tuple(results[0].names)
     out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     colors = [f"C{i % 10}" for i in range(len(results))]
     for stem, letter, ptitle, kind in PANELS:
@@ -242,6 +248,7 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
             ax.set_xlabel("t [s]")
             ax.set_ylabel(_ylabel(kind, name))
             ax.grid(True, lw=0.3)
-        axes[0].legend(fontsize=7, loc="lower right")
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7,
+                   ncol=min(4, len(members) + (kind == "q")), frameon=False)
         written += save_figure(fig, out / f"compare_{stem}", formats)
     return written
