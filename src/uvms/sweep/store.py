@@ -299,22 +299,31 @@ class PartWriter:
         if not self.rows:
             self.since = time.monotonic()
         self.rows.extend(rows)
-        if len(self.rows) >= self.chunk_rows or time.monotonic() - self.since >= self.flush_seconds:
+        if time.monotonic() - self.since >= self.flush_seconds:
             self.flush()
+        elif len(self.rows) >= self.chunk_rows:
+            self.flush(full_only=True)
 
     def tick(self) -> None:
         """Write the buffer if it has grown old (call while waiting)."""
         if self.rows and time.monotonic() - self.since >= self.flush_seconds:
             self.flush()
 
-    def flush(self) -> None:
-        """Write whatever is buffered."""
-        while self.rows:
+    def flush(self, full_only: bool = False) -> None:
+        """Write the buffer as parts of ``chunk_rows`` rows.
+
+        Parameters
+        ----------
+        full_only : bool
+            Keep a last incomplete part in the buffer (it waits for more rows).
+        """
+        while self.rows and (not full_only or len(self.rows) >= self.chunk_rows):
             chunk, self.rows = self.rows[: self.chunk_rows], self.rows[self.chunk_rows:]
             self.store.write_part(self.number, chunk, self.param_columns)
             self.number += 1
             self.written += len(chunk)
-        self.since = time.monotonic()
+        if not full_only or not self.rows:
+            self.since = time.monotonic()
 
 
 def read_results(folder: str | os.PathLike[str], columns: Sequence[str] | None = None) -> pd.DataFrame:

@@ -1,0 +1,177 @@
+"""Sweep throughput and memory: prints the measured figures.
+
+Targets (issue 5), on the 2-core development machine:
+
+1. 1 000 runs of ``paper-fig10`` with the embedded executor in <= 40 s wall;
+2. the same on a local Dask cluster (2 worker processes) within 25 % of (1);
+3. peak memory <= 1 GB for a 100 000-run sweep of a cheap run function
+   (driver and workers together), streaming rows to Parquet.
+
+Usage::
+
+    python benchmarks/bench_sweep.py [--runs 1000] [--big 100000] [--workers 2] [--skip-dask] [--skip-memory]
+
+Wall times include starting the workers and the parent's probe run; compiled
+code is warmed (and cached on disk) by one run before timing, as it would be by
+any earlier use of uvms on the machine.  The load average is printed with the
+figures because the machine may be shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+
+class CheapResult:
+    """A run result that costs nothing: for the memory benchmark."""
+
+    diverged = False
+    message = ""
+
+    def __init__(self, x: float) -> None:
+        self.x = x
+        self.elapsed = 0.0
+
+    def flat_metrics(self) -> dict[str, float | bool | None]:
+        return {"rmse_x": self.x, "rmse_z": 2 * self.x, "iae_x": self.x / 3, "diverged": False, "settling_time_x": None}
+
+
+def cheap_run(base: Any, overrides: dict[str, Any]) -> CheapResult:
+    """Run function of the memory benchmark (``file.py:cheap_run``)."""
+    return CheapResult(float(overrides.get("plant.m_l", 0.0)) * 1e-3 + (overrides["seed"] % 1000) * 1e-6)
+
+
+def _loadavg() -> str:
+    try:
+        return " ".join(f"{v:.2f}" for v in os.getloadavg())
+    except OSError:  # pragma: no cover
+        return "n/a"
+
+
+def _tree_rss(root: int) -> int:
+    """Resident bytes of ``root`` and all its descendants (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    rss: dict[int, int] = {}
+    page = os.sysconf("SC_PAGE_SIZE")
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{entry}/statm") as fh:
+                resident = int(fh.read().split()[1]) * page
+        except (OSError, IndexError, ValueError):
+            continue
+        pid, ppid = int(entry), int(fields[1])
+        children.setdefault(ppid, []).append(pid)
+        rss[pid] = resident
+    total, stack = 0, [root]
+    while stack:
+        pid = stack.pop()
+        total += rss.get(pid, 0)
+        stack.extend(children.get(pid, []))
+    return total
+
+
+def _fig10_spec(runs: int) -> dict[str, Any]:
+    # A Monte Carlo over the payload mass of the paper's proposed-controller study.
+    return {"base": "paper-fig10", "seed": 2015,
+            "random": {"n": runs, "plant.m_l": {"dist": "uniform", "low": 15.0, "high": 25.0}}}
+
+
+def bench_fig10(runs: int, workers: int, dask: bool) -> None:
+    import uvms
+    from uvms.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    res = uvms.run("paper-fig10")
+    print(f"warm-up: one paper-fig10 run in {time.perf_counter() - t0:.2f} s (compute {res.elapsed * 1e3:.1f} ms)")
+    spec = _fig10_spec(runs)
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"load average before: {_loadavg()}")
+        s = run_sweep(spec, Path(tmp) / "local", workers=workers)
+        print(f"embedded executor, {workers} workers: {runs} runs in {s.wall:.2f} s wall "
+              f"({runs / s.wall:.1f} runs/s) -> target <= 40 s: {'met' if s.wall <= 40 else 'NOT met'}; {s.counts}")
+        print(f"load average after: {_loadavg()}")
+        if not dask:
+            return
+        from distributed import LocalCluster
+
+        t0 = time.perf_counter()
+        d = run_sweep(spec, Path(tmp) / "dask", dask_local=workers)
+        print(f"dask --dask-local {workers} (cluster start included): {d.wall:.2f} s wall, "
+              f"ratio to embedded {d.wall / s.wall:.2f} -> target <= 1.25: {'met' if d.wall <= 1.25 * s.wall else 'NOT met'}")
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None, silence_logs=40) as cluster:
+            t1 = time.perf_counter()
+            e = run_sweep(spec, Path(tmp) / "dask2", scheduler=cluster.scheduler_address)
+            print(f"dask --scheduler (running cluster): {e.wall:.2f} s wall "
+                  f"(+{t1 - t0 - d.wall:.1f} s cluster start not counted), ratio to embedded {e.wall / s.wall:.2f}")
+        import pandas as pd
+
+        from uvms.sweep import read_results
+
+        a = read_results(Path(tmp) / "local").drop(columns=["time", "elapsed"])
+        b = read_results(Path(tmp) / "dask").drop(columns=["time", "elapsed"])
+        print(f"embedded and dask tables identical: {a.equals(b)} ({len(a)} rows)")
+        del pd
+        print(f"load average after: {_loadavg()}")
+
+
+def bench_memory(big: int, workers: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "big.toml"
+        spec.write_text(f'base = "cheap"\nseed = 1\ntraces = [0, {big - 1}]\n'
+                        f'[random]\nn = {big}\n"plant.m_l" = {{ dist = "uniform", low = 15.0, high = 25.0 }}\n')
+        cmd = [sys.executable, "-m", "uvms", "sweep", "run", str(spec), "--out", str(Path(tmp) / "out"),
+               "--workers", str(workers), "--no-progress", "--run-fn", f"{Path(__file__).resolve()}:cheap_run"]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        peak = [0]
+
+        def sample() -> None:
+            while proc.poll() is None:
+                peak[0] = max(peak[0], _tree_rss(proc.pid))
+                time.sleep(0.05)
+
+        t0 = time.perf_counter()
+        th = threading.Thread(target=sample, daemon=True)
+        th.start()
+        out, err = proc.communicate()
+        wall = time.perf_counter() - t0
+        th.join()
+        if proc.returncode != 0:
+            print(f"memory benchmark failed: {err.strip()}")
+            return
+        parts = len(list((Path(tmp) / "out").glob("part-*.parquet")))
+        print(f"{big} cheap runs: {wall:.1f} s wall, {parts} parts; peak RSS of driver + workers "
+              f"{peak[0] / 2**20:.0f} MiB -> target <= 1024 MiB: {'met' if peak[0] <= 2**30 else 'NOT met'}")
+        print(f"  {out.strip()}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--big", type=int, default=100_000)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
+    parser.add_argument("--skip-dask", action="store_true")
+    parser.add_argument("--skip-memory", action="store_true")
+    parser.add_argument("--skip-fig10", action="store_true")
+    args = parser.parse_args()
+    print(f"machine: {os.cpu_count()} cores, load average {_loadavg()}")
+    if not args.skip_fig10:
+        bench_fig10(args.runs, args.workers, not args.skip_dask)
+    if not args.skip_memory:
+        bench_memory(args.big, args.workers)
+
+
+if __name__ == "__main__":
+    main()
