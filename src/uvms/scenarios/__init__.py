@@ -1,1 +1,211 @@
-"""uvms.scenarios (under construction)."""
+"""Scenarios: TOML files describing one simulation study, with validation and overrides.
+
+>>> from uvms.scenarios import load, available
+>>> "paper-fig10" in available()
+True
+>>> sc = load("paper-fig10", ["controller.L=0.007"])
+>>> sc.to_dict()["controller"]["L"]
+0.007
+
+Shipped scenarios live in ``uvms/scenarios/data/*.toml``; see docs/simulation.md
+for every key.  Overrides are ``{"dotted.key": value}`` or ``["dotted.key=value"]``
+where ``value`` is a TOML literal (``0.007``, ``[0.7, 0.7, 10, 10]``, ``"model"``);
+text that is not a TOML literal is taken as a string (``controller.type=tdc``).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import tomllib
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from uvms.errors import ConfigError, FileFormatError
+from uvms.scenarios.schema import resolve
+
+__all__ = ["Scenario", "load", "available", "parse_overrides", "apply_overrides"]
+
+_RAW_CACHE: dict[tuple[str, float], dict] = {}
+
+
+class Scenario:
+    """A resolved, validated scenario.
+
+    Parameters
+    ----------
+    data : dict
+        The resolved dict (see :func:`uvms.scenarios.schema.resolve`).
+    source : str
+        Where it came from (shipped name, path or ``"<dict>"``).
+    """
+
+    def __init__(self, data: dict, source: str = "<dict>") -> None:
+        self._data = data
+        self.source = source
+
+    @property
+    def name(self) -> str:
+        """The scenario's ``name``."""
+        return self._data["name"]
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def get(self, dotted: str, default: Any = None) -> Any:
+        """Value of a dotted key (``"controller.L"``), or ``default``."""
+        node: Any = self._data
+        for part in dotted.split("."):
+            if not isinstance(node, Mapping) or part not in node:
+                return default
+            node = node[part]
+        return node
+
+    def to_dict(self) -> dict:
+        """The resolved scenario as a plain, TOML-serialisable dict (a deep copy)."""
+        return copy.deepcopy(self._data)
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, source={self.source!r})"
+
+
+def _data_dir() -> Path:
+    return Path(str(resources.files("uvms.scenarios") / "data"))
+
+
+def available() -> list[str]:
+    """Names of the shipped scenarios (sorted).
+
+    Returns
+    -------
+    list of str
+    """
+    return sorted(p.stem for p in _data_dir().glob("*.toml"))
+
+
+def _read_toml(path: Path) -> dict:
+    key = (str(path), path.stat().st_mtime)
+    hit = _RAW_CACHE.get(key)
+    if hit is None:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise FileFormatError(str(path), None, f"cannot read: {exc.strerror}") from None
+        try:
+            hit = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            line = getattr(exc, "lineno", None)
+            msg = str(exc).split(" (at line")[0]
+            raise FileFormatError(str(path), line, f"invalid TOML: {msg}") from None
+        _RAW_CACHE[key] = hit
+    return copy.deepcopy(hit)
+
+
+def parse_overrides(overrides: Mapping[str, Any] | Sequence[str] | None) -> dict[str, Any]:
+    """Turn overrides into ``{dotted_key: value}``.
+
+    Parameters
+    ----------
+    overrides : mapping, sequence of "key=value" strings, or None
+
+    Returns
+    -------
+    dict
+    """
+    if overrides is None:
+        return {}
+    if isinstance(overrides, Mapping):
+        return dict(overrides)
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    out: dict[str, Any] = {}
+    for item in overrides:
+        if not isinstance(item, str) or "=" not in item:
+            raise ConfigError("--set", f"expected key=value, got {item!r}", "dotted.key=value")
+        key, text = item.split("=", 1)
+        key, text = key.strip(), text.strip()
+        if not key:
+            raise ConfigError("--set", f"missing key in {item!r}", "dotted.key=value")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text  # a bare word or an expression: take it as a string
+        out[key] = value
+    return out
+
+
+def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
+    """Apply ``{dotted_key: value}`` to a raw scenario dict (in place) and return it.
+
+    Changing ``controller.type`` drops the base scenario's controller keys that the
+    new type does not accept (and its tuner if the new type has no gains to tune),
+    so that ``--set controller.type=tdc`` works on any scenario.
+    """
+    from uvms.control import REGISTRY
+
+    new_type = overrides.get("controller.type")
+    ctrl = raw.get("controller")
+    if new_type is not None and isinstance(ctrl, dict) and new_type in REGISTRY \
+            and ctrl.get("type") != new_type:
+        cls = REGISTRY[new_type]
+        keep = set(cls.keys) | {"type", "L"} | ({"tuner"} if cls.tunable else set())
+        for k in list(ctrl):
+            if k not in keep:
+                del ctrl[k]
+    for key, value in overrides.items():
+        parts = key.split(".")
+        if not all(parts):
+            raise ConfigError(key, "empty component in dotted key")
+        node = raw
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
+            elif not isinstance(nxt, dict):
+                raise ConfigError(".".join(parts[: i + 1]), f"is a value ({nxt!r}), not a table",
+                                  "override a key inside a table")
+            node = nxt
+        node[parts[-1]] = value
+    return raw
+
+
+def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
+         overrides: Mapping[str, Any] | Sequence[str] | None = None) -> Scenario:
+    """Load, override and validate a scenario.
+
+    Parameters
+    ----------
+    scenario : str, path, dict or Scenario
+        A shipped name (see :func:`available`), a path to a TOML file, a dict
+        with the scenario's tables, or a :class:`Scenario` (re-validated with
+        the overrides).
+    overrides : mapping or sequence of "key=value", optional
+        Values replacing those of the scenario (see :func:`parse_overrides`).
+
+    Returns
+    -------
+    Scenario
+    """
+    if isinstance(scenario, Scenario):
+        raw, source = scenario.to_dict(), scenario.source
+    elif isinstance(scenario, Mapping):
+        raw, source = copy.deepcopy(dict(scenario)), "<dict>"
+    elif isinstance(scenario, (str, os.PathLike)):
+        text = os.fspath(scenario)
+        shipped = _data_dir() / f"{text}.toml"
+        if not text.endswith(".toml") and shipped.exists():
+            path = shipped
+        else:
+            path = Path(text)
+            if not path.exists():
+                raise ConfigError("scenario", f"no shipped scenario or file named {text!r}",
+                                  ", ".join(available()) + ", or a path to a .toml file")
+        raw, source = _read_toml(path), str(path)
+        raw.setdefault("name", path.stem)
+    else:
+        raise ConfigError("scenario", f"cannot load a {type(scenario).__name__}",
+                          "a name, a path or a dict")
+    apply_overrides(raw, parse_overrides(overrides))
+    return Scenario(resolve(raw), source)

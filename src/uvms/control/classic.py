@@ -1,0 +1,233 @@
+"""Reference controllers: sliding mode (READING.md §3), PID and computed torque (Eq. 24–25).
+
+All three are sampled with period ``L`` and held by the simulator like the
+time-delay controllers, so that every comparison is between digital
+controllers with the same sample time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from uvms.control.base import Controller, as_array, check_keys, check_period, per_dof, register
+from uvms.errors import ConfigError
+
+NOMINAL_CHOICES = ("rigid", "full")
+
+
+@nb.njit(cache=True)
+def smc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+    """``τ = M̂(q)(q̈_d + λ ė) + n̂(q, q̇) + K sat(s/φ)``, ``s = ė + λ e``."""
+    lam, K, phi = cp
+    n = q.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Mn[i, j] * (qddr[j] + lam[j] * (qdr[j] - qd[j]))
+        s = (qdr[i] - qd[i]) + lam[i] * (qr[i] - q[i])
+        x = s / phi[i]
+        if x > 1.0:
+            x = 1.0
+        elif x < -1.0:
+            x = -1.0
+        tau[i] = acc + nn[i] + gain[i] * K[i] * x
+
+
+@nb.njit(cache=True)
+def pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+    """``τ = g (K_P e + K_I ∫e dt + K_D ė)`` with ∫e by the rectangle rule."""
+    Kp, Ki, Kd = cp
+    n = q.shape[0]
+    for i in range(n):
+        e = qr[i] - q[i]
+        cs[i] += e * L
+        tau[i] = gain[i] * (Kp[i] * e + Ki[i] * cs[i] + Kd[i] * (qdr[i] - qd[i]))
+
+
+@nb.njit(cache=True)
+def ctc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+    """Computed torque (Eq. 24–25) with the nominal model: ``τ = M̂ U + n̂``."""
+    kD, kP = cp
+    n = q.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            u = qddr[j] + kD[j] * (qdr[j] - qd[j]) + kP[j] * (qr[j] - q[j])
+            acc += Mn[i, j] * u
+        tau[i] = acc + nn[i]
+
+
+def _nominal(field: str, value: Any) -> str:
+    if value not in NOMINAL_CHOICES:
+        raise ConfigError(field, f"unknown nominal model {value!r}", ", ".join(NOMINAL_CHOICES))
+    return value
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class SMC(Controller):
+    """Sliding-mode baseline of Fig. 9 (READING.md §3).
+
+    ``τ = M̂(q)(q̈_d + λ ė) + n̂(q, q̇) + K sat(s/φ)``, ``s = ė + λ e``, where
+    ``M̂``, ``n̂ = Ĉ + D̂ + ĥ`` come from the nominal model: ``"rigid"`` (default,
+    the rigid-body model without added mass, drag and buoyancy, which is the
+    paper's argument for why SMC fails) or ``"full"`` (the plant's nominal model).
+
+    Parameters
+    ----------
+    L : float
+        Control period [s].
+    lam : tuple of float
+        Surface slope λ [1/s].
+    K : tuple of float
+        Switching gain [N or N m].
+    phi : tuple of float
+        Boundary layer φ.
+    model : {"rigid", "full"}
+        Nominal model.
+    """
+
+    type_name: ClassVar[str] = "smc"
+    tunable: ClassVar[bool] = True
+    keys: ClassVar[tuple[str, ...]] = ("lambda", "K", "phi", "model")
+    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "lambda": 5.0, "K": 10.0, "phi": 0.1,
+                                          "model": "rigid"}
+
+    lam: tuple[float, ...] = ()
+    K: tuple[float, ...] = ()
+    phi: tuple[float, ...] = ()
+    model: str = "rigid"
+
+    @property
+    def needs_model(self) -> bool:
+        return True
+
+    @property
+    def nominal(self) -> str:
+        return self.model
+
+    @property
+    def surface_lambda(self) -> tuple[float, ...]:
+        return self.lam
+
+    def step_function(self) -> Callable:
+        return smc_step
+
+    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        return (as_array(self.lam), as_array(self.K), as_array(self.phi))
+
+    def state_size(self, n: int) -> int:
+        return 1
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> SMC:
+        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
+        return cls(
+            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
+            lam=per_dof(f"{prefix}.lambda", cfg.get("lambda", cls.defaults["lambda"]), n, positive=True),
+            K=per_dof(f"{prefix}.K", cfg.get("K", cls.defaults["K"]), n, nonnegative=True),
+            phi=per_dof(f"{prefix}.phi", cfg.get("phi", cls.defaults["phi"]), n, positive=True),
+            model=_nominal(f"{prefix}.model", cfg.get("model", cls.defaults["model"])),
+        )
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class PID(Controller):
+    """Independent-joint PID, ``τ = K_P e + K_I ∫e dt + K_D ė`` (a model-free reference).
+
+    Parameters
+    ----------
+    L : float
+        Control period [s].
+    K_P, K_I, K_D : tuple of float
+        Gains [N/m, N/(m s), N s/m, or the angular equivalents].
+    """
+
+    type_name: ClassVar[str] = "pid"
+    tunable: ClassVar[bool] = True
+    keys: ClassVar[tuple[str, ...]] = ("K_P", "K_I", "K_D")
+    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "K_P": 100.0, "K_I": 10.0, "K_D": 50.0}
+
+    K_P: tuple[float, ...] = ()
+    K_I: tuple[float, ...] = ()
+    K_D: tuple[float, ...] = ()
+
+    def step_function(self) -> Callable:
+        return pid_step
+
+    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        return (as_array(self.K_P), as_array(self.K_I), as_array(self.K_D))
+
+    def state_size(self, n: int) -> int:
+        return n
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> PID:
+        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
+        return cls(
+            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
+            K_P=per_dof(f"{prefix}.K_P", cfg.get("K_P", cls.defaults["K_P"]), n, nonnegative=True),
+            K_I=per_dof(f"{prefix}.K_I", cfg.get("K_I", cls.defaults["K_I"]), n, nonnegative=True),
+            K_D=per_dof(f"{prefix}.K_D", cfg.get("K_D", cls.defaults["K_D"]), n, nonnegative=True),
+        )
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class ComputedTorque(Controller):
+    """Computed-torque control with the nominal model (Eq. 24–26 with ``Ĥ`` exact).
+
+    ``τ = M̂(q)(q̈_d + k_D ė + k_P e) + n̂(q, q̇)``; with a perfect model the error
+    obeys Eq. 26 up to the sample-and-hold effect.
+
+    Parameters
+    ----------
+    L : float
+        Control period [s].
+    k_D, k_P : tuple of float
+        Gains of Eq. 25.
+    model : {"full", "rigid"}
+        Nominal model (default ``"full"``).
+    """
+
+    type_name: ClassVar[str] = "ctc"
+    keys: ClassVar[tuple[str, ...]] = ("k_D", "k_P", "model")
+    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "k_D": 20.0, "k_P": 5.0, "model": "full"}
+
+    k_D: tuple[float, ...] = ()
+    k_P: tuple[float, ...] = ()
+    model: str = "full"
+
+    @property
+    def needs_model(self) -> bool:
+        return True
+
+    @property
+    def nominal(self) -> str:
+        return self.model
+
+    def step_function(self) -> Callable:
+        return ctc_step
+
+    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        return (as_array(self.k_D), as_array(self.k_P))
+
+    def state_size(self, n: int) -> int:
+        return 1
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int,
+                    prefix: str = "controller") -> ComputedTorque:
+        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
+        return cls(
+            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
+            k_D=per_dof(f"{prefix}.k_D", cfg.get("k_D", cls.defaults["k_D"]), n, nonnegative=True),
+            k_P=per_dof(f"{prefix}.k_P", cfg.get("k_P", cls.defaults["k_P"]), n, nonnegative=True),
+            model=_nominal(f"{prefix}.model", cfg.get("model", cls.defaults["model"])),
+        )

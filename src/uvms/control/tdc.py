@@ -1,0 +1,262 @@
+"""Time-delay control: conventional TDC (Eq. 28–29) and the proposed TDC + TSM + PID (Eq. 31).
+
+Time-delay estimation (Eq. 27) replaces the unknown dynamics ``H`` of Eq. 23 by
+its value one sample ago, ``Ĥ(t) = τ(t − L) − M̄ q̈(t − L)``, with the past
+acceleration from the measured positions (Eq. 29)
+``q̈(t − L) = (q(t) − 2 q(t − L) + q(t − 2L)) / L²``.
+
+Start-up (READING.md §3, our default): ``τ(t − L) = 0`` and ``q̈(t − L) = 0``
+until two past samples exist, i.e. at the samples ``k = 0`` and ``k = 1``.
+
+State layout of ``cs`` (``n`` coordinates)::
+
+    [0, n)           q(t − L)          measured position one sample ago
+    [n, 2n)          q(t − 2L)
+    [2n, 3n)         τ(t − L)          the torque applied over the last period
+    3n               number of samples seen
+    [3n+1, 3n+1+n²)  M̄(q(t − L))       only used with M̄ = "model"
+    [3n+1+n², ...)   ∫e dt             (proposed controller only)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from uvms.control.base import (Controller, as_array, check_keys, check_period, per_dof,
+                               register, resolve_mbar)
+
+
+@nb.njit(cache=True)
+def tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau):
+    """Write the conventional TDC torque of Eq. 28 into ``tau`` (history not yet shifted)."""
+    n = q.shape[0]
+    count = cs[3 * n]
+    mb0 = 3 * n + 1
+    inv_l2 = 1.0 / (L * L)
+    for i in range(n):
+        # Ĥ_i = τ_i(t − L) − Σ_j M̄_ij(t − L) q̈_j(t − L)   (Eq. 27, 29)
+        h = 0.0
+        if count >= 2.0:
+            h = cs[2 * n + i]
+            for j in range(n):
+                qdd_prev = (q[j] - 2.0 * cs[j] + cs[n + j]) * inv_l2
+                if use_model:
+                    mij = cs[mb0 + i * n + j]
+                else:
+                    mij = Mbar[i, j]
+                h -= mij * qdd_prev
+        # + M̄ (q̈_d + k_D ė + k_P e)   (Eq. 25, 28)
+        acc = 0.0
+        for j in range(n):
+            u = qddr[j] + kD[j] * (qdr[j] - qd[j]) + kP[j] * (qr[j] - q[j])
+            if use_model:
+                acc += Mn[i, j] * u
+            else:
+                acc += Mbar[i, j] * u
+        tau[i] = h + acc
+
+
+@nb.njit(cache=True)
+def tdc_commit(use_model, cs, q, Mn, tau):
+    """Shift the TDC history after the final torque of this sample is known."""
+    n = q.shape[0]
+    for i in range(n):
+        cs[n + i] = cs[i]
+        cs[i] = q[i]
+        cs[2 * n + i] = tau[i]
+    cs[3 * n] += 1.0
+    if use_model:
+        mb0 = 3 * n + 1
+        for i in range(n):
+            for j in range(n):
+                cs[mb0 + i * n + j] = Mn[i, j]
+
+
+@nb.njit(cache=True)
+def tdc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+    """Conventional TDC update (Eq. 28–29)."""
+    Mbar, kD, kP, flags = cp
+    use_model = flags[0] > 0.5
+    tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
+    tdc_commit(use_model, cs, q, Mn, tau)
+
+
+@nb.njit(cache=True)
+def tdc_tsm_pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+    """Proposed update (Eq. 31): TDC + ``k1 sat(s/φ) + k2 s`` with the PID surface ``s``."""
+    Mbar, kD, kP, lam, phi, N1, N2, flags = cp
+    use_model = flags[0] > 0.5
+    n = q.shape[0]
+    tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
+    i0 = 3 * n + 1 + n * n
+    for i in range(n):
+        e = qr[i] - q[i]
+        ed = qdr[i] - qd[i]
+        cs[i0 + i] += e * L  # ∫e by the rectangle rule, current sample included
+        s = ed + lam[i] * e + 0.5 * lam[i] * lam[i] * cs[i0 + i]
+        x = s / phi[i]
+        if x > 1.0:
+            x = 1.0
+        elif x < -1.0:
+            x = -1.0
+        # k1 = N1 k_fuzz, k2 = N2 k_fuzz (gain = k_fuzz from a tuner, 1 without one)
+        tau[i] += N1[i] * gain[i] * x + N2[i] * gain[i] * s
+    tdc_commit(use_model, cs, q, Mn, tau)
+
+
+def _mbar_array(mbar: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    if mbar == "model":
+        return np.zeros((n, n)), as_array([1.0])
+    return as_array(mbar), as_array([0.0])
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class TDC(Controller):
+    """Conventional time-delay control (Eq. 28–29).
+
+    ``τ = τ(t − L) − M̄ q̈(t − L) + M̄ (q̈_d + k_D ė + k_P e)``.
+
+    Parameters
+    ----------
+    L : float
+        Control period [s] (Eq. 35: 0.001).
+    M_bar : tuple of tuples or "model"
+        Constant ``M̄`` (Eq. 22, 30) as a full matrix [kg, kg m²], or
+        ``"model"`` for ``M̄ = M(q)`` of the nominal model (a verification
+        choice, not the paper's).
+    k_D, k_P : tuple of float
+        Gains of Eq. 25 [1/s, 1/s²] (Eq. 35: 20, 5).
+    """
+
+    type_name: ClassVar[str] = "tdc"
+    keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P")
+    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model", "k_D": 20.0,
+                                          "k_P": 5.0}
+
+    M_bar: Any = "model"
+    k_D: tuple[float, ...] = ()
+    k_P: tuple[float, ...] = ()
+
+    @property
+    def needs_model(self) -> bool:
+        return self.M_bar == "model"
+
+    def step_function(self) -> Callable:
+        return tdc_step
+
+    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        mb, flags = _mbar_array(self.M_bar, n)
+        return (mb, as_array(self.k_D), as_array(self.k_P), flags)
+
+    def state_size(self, n: int) -> int:
+        return 3 * n + 1 + n * n
+
+    @classmethod
+    def _common(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        return dict(
+            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
+            M_bar=resolve_mbar(f"{prefix}.M_bar", cfg.get("M_bar", cls.defaults["M_bar"]), n),
+            k_D=per_dof(f"{prefix}.k_D", cfg.get("k_D", cls.defaults["k_D"]), n, nonnegative=True),
+            k_P=per_dof(f"{prefix}.k_P", cfg.get("k_P", cls.defaults["k_P"]), n, nonnegative=True),
+        )
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> TDC:
+        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
+        return cls(**cls._common(cfg, n, prefix))
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class TDCTSMPID(TDC):
+    """The proposed controller's torque law (Eq. 31), without or with a gain tuner.
+
+    ``τ = TDC (Eq. 28) + k1 sat(s/φ) + k2 s``, ``s = ė + λ1 e + (λ1²/2) ∫e dt``,
+    ``k1 = N1 g``, ``k2 = N2 g`` where ``g`` is the tuner's ``k_fuzz``
+    (``g = 1`` without a tuner, i.e. fixed gains ``N1``, ``N2``).
+
+    Parameters
+    ----------
+    L, M_bar, k_D, k_P
+        As :class:`TDC`.
+    lambda1 : tuple of float
+        Surface slope λ1 [1/s] (READING.md §3: 5).
+    phi : tuple of float
+        Boundary layer φ of ``sat(s/φ)`` (READING.md §3: 0.1).
+    N1, N2 : tuple of float
+        Normalising factors of the fuzzy gains (Eq. 31, Section 5: 10).
+    """
+
+    type_name: ClassVar[str] = "tdc-tsm-pid"
+    tunable: ClassVar[bool] = True
+    keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P", "lambda1", "phi", "N1", "N2")
+    defaults: ClassVar[dict[str, Any]] = {**TDC.defaults, "lambda1": 5.0, "phi": 0.1,
+                                          "N1": 10.0, "N2": 10.0}
+
+    lambda1: tuple[float, ...] = ()
+    phi: tuple[float, ...] = ()
+    N1: tuple[float, ...] = ()
+    N2: tuple[float, ...] = ()
+
+    @property
+    def surface_lambda(self) -> tuple[float, ...]:
+        return self.lambda1
+
+    def step_function(self) -> Callable:
+        return tdc_tsm_pid_step
+
+    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        mb, flags = _mbar_array(self.M_bar, n)
+        return (mb, as_array(self.k_D), as_array(self.k_P), as_array(self.lambda1),
+                as_array(self.phi), as_array(self.N1), as_array(self.N2), flags)
+
+    def state_size(self, n: int) -> int:
+        return 3 * n + 1 + n * n + n
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int,
+                    prefix: str = "controller") -> TDCTSMPID:
+        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
+        return cls(
+            **cls._common(cfg, n, prefix),
+            lambda1=per_dof(f"{prefix}.lambda1", cfg.get("lambda1", cls.defaults["lambda1"]), n, positive=True),
+            phi=per_dof(f"{prefix}.phi", cfg.get("phi", cls.defaults["phi"]), n, positive=True),
+            N1=per_dof(f"{prefix}.N1", cfg.get("N1", cls.defaults["N1"]), n, nonnegative=True),
+            N2=per_dof(f"{prefix}.N2", cfg.get("N2", cls.defaults["N2"]), n, nonnegative=True),
+        )
+
+
+def tde_time_constant(L: float, m_true: float, m_bar: float) -> float:
+    """Time constant of the time-delay estimator's convergence for one coordinate.
+
+    With ``H`` slowly varying, Eq. 27 gives the estimation-error recursion
+    ``ε_{k+1} = (1 − m̄/m) ε_k`` per sample (scalar case), so for ``0 < m̄ ≪ m``
+    the error decays like ``exp(−t m̄ / (L m))``: time constant ``L m / m̄``
+    (READING.md §2).  For ``m̄ > m`` the decay is faster; it oscillates for
+    ``m̄ > m`` and diverges for ``m̄ > 2m`` (Eq. 30).
+
+    Parameters
+    ----------
+    L : float
+        Control period [s].
+    m_true, m_bar : float
+        True inertia ``M_ii`` and its estimate ``M̄_ii``.
+
+    Returns
+    -------
+    float
+        ``-L / ln|1 − m̄/m|`` [s] (``inf`` if ``m̄ = 0`` or ``m̄ = 2m``, ``0`` if ``m̄ = m``).
+    """
+    r = abs(1.0 - m_bar / m_true)
+    if r == 0.0:
+        return 0.0
+    if r >= 1.0:
+        return math.inf
+    return -L / math.log(r)
