@@ -509,6 +509,10 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
     for name, r in runs:
         t = np.asarray(r.t)
         t0, end = _transient(r), _t_end(r)
+        if getattr(r, "diverged", False):
+            measured.append(f"`{name}`: {status(r)}, so its late fluctuations are those of the "
+                            "divergence; not compared.")
+            continue
         if t0 <= 0 or t0 >= end:
             measured.append(f"`{name}`: no transient window to compare ({fmt(t0)} s).")
             continue

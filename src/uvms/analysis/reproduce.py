@@ -140,6 +140,31 @@ def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
                      "unless the sliding terms act.")
 
 
+def _estimator_sentence(name: str, r: ResultLike) -> str | None:
+    """One sentence: the slowest per-dof estimator time constant of a TDC run, from M(q0)."""
+    M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
+    L = _get(r.scenario, "controller.L")
+    if M_bar is None or L is None:
+        return None
+    try:
+        M = model_for(r.scenario).mass_matrix(np.asarray(r.q)[0])
+    except Exception as exc:  # the report states what it could not compute
+        return f"`{name}`: mass matrix not available ({exc})."
+    a = tde_analysis(M, M_bar, float(L))
+    i = int(np.argmax(a["tau_approx"]))
+    dof = r.names[i]
+    duration = _get(r.scenario, "duration")
+    text = (f"`{name}`: M̄ = {_val(_get(r.scenario, 'controller.M_bar'))}, L = {fmt(L)} s. "
+            f"The slowest time-delay estimate is {dof}'s: M_{i + 1}{i + 1}(q0) = {fmt(M[i, i])} "
+            f"against M̄ = {fmt(M_bar[i, i])}, so L·M/M̄ = {fmt(a['tau_approx'][i], 3)} s")
+    if duration:
+        text += f" ({fmt(a['tau_approx'][i] / float(duration), 3)} × the {fmt(duration)} s run)"
+    text += f"; spectral radius of I − M⁻¹M̄ = {fmt(a['spectral_radius'], 6)}."
+    if getattr(r, "diverged", False):
+        text += f" The run {status(r)}."
+    return text
+
+
 def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
     """Explanations, with numbers computed from the runs and the model."""
     out: list[str] = []
@@ -164,12 +189,11 @@ def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
     if claim in ("C2", "C4"):
         lit = "paper-fig10" if claim != "C4" else "paper-fig11"
         cal = lit + "-calibrated"
-        if lit in runs:
-            r = runs[lit]
-            out.append(f"The literal set `{lit}` uses M̄ = {_val(_get(r.scenario, 'controller.M_bar'))} "
-                       f"and L = {fmt(_get(r.scenario, 'controller.L'))} s; see the estimator "
-                       "analysis below for the time constants this gives against the model's "
-                       "mass matrix (pitch's M_33 is dominated by the sphere's inertia, Eq. 3).")
+        for name in (lit, cal):
+            if name in runs:
+                line = _estimator_sentence(name, runs[name])
+                if line:
+                    out.append(line)
         if lit in runs and cal in runs:
             diff = _scenario_diff(runs[lit].scenario, runs[cal].scenario)
             if diff:
