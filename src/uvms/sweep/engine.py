@@ -47,12 +47,11 @@ def default_loader() -> Loader | None:
     callable or None
         ``loader(base, overrides) -> dict`` built on :func:`uvms.scenarios.load`.
     """
-    try:
-        from uvms import scenarios
-    except ImportError:  # pragma: no cover
-        return None
+    import uvms.sim  # noqa: F401 - the run function's package; also settles import order
+    from uvms import scenarios
+
     load = getattr(scenarios, "load", None)
-    if load is None:
+    if load is None:  # pragma: no cover - scenarios not built
         return None
 
     def loader(base: Any, overrides: dict[str, Any]) -> Mapping[str, Any]:
