@@ -181,6 +181,14 @@ def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
             out.append("Restoring forces at q(0) that the SMC does not model: "
                        + ", ".join(parts) + " (N or N·m)"
                        + (f"; its switching gain K = {_val(ctrl.get('K'))}." if "K" in ctrl else "."))
+            if "K" in ctrl:
+                K = np.broadcast_to(np.asarray(ctrl["K"], dtype=np.float64), h.shape)
+                short = [d for i, d in enumerate(r.names) if K[i] < abs(h[i])]
+                if short:
+                    out.append("K is smaller than the unmodelled restoring force on "
+                               + ", ".join(short) + ", so the sliding condition cannot hold "
+                               "there: those coordinates are pushed off s = 0 by a force the "
+                               "switching term cannot cancel.")
         except Exception as exc:
             out.append(f"(model not available: {exc})")
         out.append("The paper's model and SMC gains are not fully given (Figs. 5–6 and the SMC "
@@ -302,7 +310,8 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
     for name, stems in figures.items():
         doc.heading(f"`{name}` — {status(runs[name]) if name in runs else ''}", 3)
         for stem, path in stems.items():
-            doc.figure(path, f"{name}: {_PANEL_CAPTIONS.get(stem, stem)}")
+            doc.figure(path, f"{name}: {_PANEL_CAPTIONS.get(stem, stem)} (shaded: the "
+                             "transient, excluded from the after-transient metrics)")
     for path, caption in compare_figures:
         doc.figure(path, caption)
 
