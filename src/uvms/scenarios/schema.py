@@ -187,7 +187,8 @@ def _sim(raw: dict) -> dict:
 def _metrics(raw: dict, n: int, duration: float) -> dict:
     d = {**DEFAULTS["metrics"], **_table(raw, "metrics")}
     _keys(d, tuple(DEFAULTS["metrics"]), "metrics")
-    d["transient"] = check_range("metrics.transient", d["transient"], 0.0, duration, unit="s")
+    # A transient beyond the duration is allowed: the after-transient metrics are then None.
+    d["transient"] = check_range("metrics.transient", d["transient"], 0.0, None, unit="s")
     from uvms.control.base import per_dof
 
     band = per_dof("metrics.settling_band", d["settling_band"], n, positive=True)
