@@ -67,13 +67,13 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
         vals = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(value))
     else:
         vals = (check_real(field, value),) * n
+    scalar = not isinstance(value, (list, tuple, np.ndarray))
     for i, v in enumerate(vals):
+        name = field if scalar else f"{field}[{i}]"
         if positive and not v > 0:
-            raise ConfigError(f"{field}[{i}]" if n > 1 else field, f"must be > 0, got {v:g}",
-                              "(0, inf)")
+            raise ConfigError(name, f"must be > 0, got {v:g}", "(0, inf)")
         if nonnegative and v < 0:
-            raise ConfigError(f"{field}[{i}]" if n > 1 else field, f"must be >= 0, got {v:g}",
-                              "[0, inf)")
+            raise ConfigError(name, f"must be >= 0, got {v:g}", "[0, inf)")
     return vals
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from importlib import resources
@@ -96,8 +97,9 @@ def _read_toml(path: Path) -> dict:
         try:
             hit = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            line = getattr(exc, "lineno", None)
-            msg = str(exc).split(" (at line")[0]
+            found = re.search(r"\(at line (\d+), column \d+\)", str(exc))
+            line = int(found.group(1)) if found else getattr(exc, "lineno", None)
+            msg = str(exc).split(" (at ")[0]
             raise FileFormatError(str(path), line, f"invalid TOML: {msg}") from None
         _RAW_CACHE[key] = hit
     return copy.deepcopy(hit)

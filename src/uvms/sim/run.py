@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uvms.control import build_controller
 from uvms.errors import ConfigError
-from uvms.scenarios import Scenario, load
 from uvms.sim.simulator import Result, simulate
+
+if TYPE_CHECKING:
+    from uvms.scenarios import Scenario
 
 _BASE_MODELS: dict[str, Any] = {}
 _MODELS: dict[tuple, Any] = {}
@@ -120,6 +122,8 @@ def run(scenario: str | Mapping[str, Any] | Scenario, overrides: Any = None, *,
     Result
         Divergence is reported in the result (``diverged``), never raised.
     """
+    from uvms.scenarios import load  # here: uvms.scenarios imports uvms.sim.expr
+
     sc = load(scenario, overrides)
     d = sc.to_dict()
     model = resolve_model(d["plant"])
