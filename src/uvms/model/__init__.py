@@ -2,11 +2,36 @@
 
 ``paper_4dof()`` is the paper's 4-DOF case study (Section 5, READING.md §2),
 ``paper_8dof()`` its 8-DOF model (Section 2), and ``build_model()`` derives a
-model of any vehicle + DH manipulator described by a ``UVMSDescription``.
-See ``docs/model.md`` for the conventions.
+model of any spherical vehicle + DH manipulator described by a
+``UVMSDescription``.  See ``docs/model.md`` for the conventions.
 """
 
+from uvms.model.factory import build_model
+from uvms.model.description import DHLink, Mount, UVMSDescription, Vehicle
 from uvms.model.model import Model, ModelKernels
 from uvms.model.paper4 import Paper4DOFParams, paper_4dof
+from uvms.model.paper8 import Paper8DOFParams, paper_8dof
 
-__all__ = ["Model", "ModelKernels", "Paper4DOFParams", "paper_4dof"]
+__all__ = [
+    "DHLink",
+    "Model",
+    "ModelKernels",
+    "Mount",
+    "Paper4DOFParams",
+    "Paper8DOFParams",
+    "SymbolicModel",
+    "UVMSDescription",
+    "Vehicle",
+    "build_model",
+    "paper_4dof",
+    "paper_8dof",
+]
+
+
+def __getattr__(name: str):
+    # SymbolicModel pulls in SymPy; import it only when asked for.
+    if name == "SymbolicModel":
+        from uvms.model.symbolic import SymbolicModel
+
+        return SymbolicModel
+    raise AttributeError(f"module 'uvms.model' has no attribute {name!r}")

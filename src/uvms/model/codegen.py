@@ -18,31 +18,13 @@ would be recompiled, and its cache would grow, at every start).
 from __future__ import annotations
 
 import hashlib
-import importlib.util
-import os
-import sys
-import tempfile
-from pathlib import Path
-from types import ModuleType
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from uvms.model._files import CODEGEN_VERSION, KERNEL_NAMES
 from uvms.model.symbolic import SymbolicModel
 
-#: Bump when the generated code changes shape, so old cache files are ignored.
-CODEGEN_VERSION = 3
-
-KERNEL_NAMES = (
-    "mass_matrix",
-    "coriolis",
-    "coriolis_matrix",
-    "drag",
-    "restoring",
-    "forward_dynamics",
-    "kinetic_energy",
-    "potential_energy",
-)
 
 
 class _Printer(PythonCodePrinter):
@@ -93,17 +75,50 @@ def _rename(sym: SymbolicModel) -> tuple[dict, list[str], list[str], list[str]]:
 
 
 def _body(
-    exprs: list[sp.Expr], targets: list[str], unpack: list[str], printer: _Printer
+    exprs: list[sp.Expr], targets: list[str], unpack: list[str], printer: _Printer,
+    prefix: str = "t",
 ) -> list[str]:
     """Lines computing ``exprs`` (with CSE) and assigning them to ``targets``."""
-    tmp = sp.numbered_symbols("t")
-    repl, reduced = sp.cse(exprs, symbols=tmp, optimizations="basic")
+    tmp = sp.numbered_symbols(prefix)
+    repl, reduced = sp.cse(exprs, symbols=tmp)
     used: set[str] = set()
     for e in list(reduced) + [r[1] for r in repl]:
         used |= {s.name for s in e.free_symbols}
     lines = [u for u in unpack if u.split(" = ")[0] in used]
     lines += [f"{s} = {printer.doprint(e)}" for s, e in repl]
     lines += [f"{t} = {printer.doprint(e)}" for t, e in zip(targets, reduced)]
+    return lines
+
+
+def _staged(
+    exprs: list[sp.Expr], targets: list[str], unpack: list[str], printer: _Printer,
+    defs: dict, level: dict,
+) -> list[str]:
+    """Like :func:`_body`, first computing the intermediate symbols ``exprs`` need.
+
+    ``defs`` maps an intermediate symbol to its expression and ``level`` to its
+    depth in the dependency graph; each depth is one CSE stage, so a temporary
+    never refers to an intermediate that is assigned later.
+    """
+    need: set = set()
+    stack = [s for e in exprs for s in e.free_symbols if s in defs]
+    while stack:
+        s = stack.pop()
+        if s in need:
+            continue
+        need.add(s)
+        stack.extend(x for x in defs[s].free_symbols if x in defs)
+    lines: list[str] = []
+    unpacked: set[str] = set()
+    for depth in sorted({level[s] for s in need}):
+        group = sorted((s for s in need if level[s] == depth), key=lambda s: s.name)
+        stage = _body([defs[s] for s in group], [s.name for s in group],
+                      [u for u in unpack if u.split(" = ")[0] not in unpacked],
+                      printer, prefix=f"s{depth}_")
+        unpacked |= {ln.split(" = ")[0] for ln in stage}
+        lines += stage
+    lines += _body(exprs, targets, [u for u in unpack if u.split(" = ")[0] not in unpacked],
+                   printer)
     return lines
 
 
@@ -159,6 +174,16 @@ def generate_source(sym: SymbolicModel, key: str) -> str:
     uv = [f"{name} = qd[{i}]" for i, name in enumerate(vn)]
     up = [f"{name} = p[{i}]" for i, name in enumerate(pn)]
 
+    for dsym, _ in sym.defs:
+        subs[dsym] = sp.Symbol("w_" + dsym.name, real=True)
+    defs: dict = {}
+    level: dict = {}
+    for dsym, dexpr in sym.defs:
+        key_ = subs[dsym]
+        e = sp.sympify(dexpr).xreplace(subs)
+        defs[key_] = e
+        level[key_] = 1 + max((level[s] for s in e.free_symbols if s in level), default=-1)
+
     def x(e):
         return sp.sympify(e).xreplace(subs)
 
@@ -189,14 +214,15 @@ def generate_source(sym: SymbolicModel, key: str) -> str:
         ("coriolis", sym.C, "C(q, qd) of Eq. 8 into out (n,)."),
         ("drag", sym.D, "D(q, qd) into out (n,)."),
     ):
-        lines = _body([x(e) for e in vec], [f"out[{i}]" for i in range(n)], uq + uv + up, pr)
+        lines = _staged([x(e) for e in vec], [f"out[{i}]" for i in range(n)], uq + uv + up, pr,
+                        defs, level)
         fn(name, "q, qd, p, out", lines, doc)
 
     Cm = sym.C_matrix.xreplace(subs)
-    lines = _body(
+    lines = _staged(
         [Cm[i, j] for i in range(n) for j in range(n)],
         [f"out[{i}, {j}]" for i in range(n) for j in range(n)],
-        uq + uv + up, pr,
+        uq + uv + up, pr, defs, level,
     )
     fn("coriolis_matrix", "q, qd, p, out", lines, "Christoffel C(q, qd) into out (n, n).")
 
@@ -207,10 +233,10 @@ def generate_source(sym: SymbolicModel, key: str) -> str:
     rhs = [x(sym.C[i] + sym.D[i] + sym.h[i]) for i in range(n)]
     Mz = [[M[max(i, j), min(i, j)] == 0 for j in range(n)] for i in range(n)]
     nz = [(i, j) for i, j in tri if not Mz[i][j]]
-    lines = _body(
+    lines = _staged(
         [M[i, j] for i, j in nz] + rhs,
         [f"m_{i}_{j}" for i, j in nz] + [f"n_{i}" for i in range(n)],
-        uq + uv + up, pr,
+        uq + uv + up, pr, defs, level,
     )
     lines += [f"b_{i} = tau[{i}] - n_{i}" for i in range(n)]
     lines += _cholesky_solve_lines(Mz, n)
@@ -240,54 +266,3 @@ def generate_source(sym: SymbolicModel, key: str) -> str:
     for name in KERNEL_NAMES:
         tail.append(f'{name}._set_uuid("uvms-model-{key}-{digest}-{name}")')
     return body + "\n".join(tail) + "\n"
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        Destination.
-    text : str
-        Content.
-    """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def import_generated(path: Path, module_name: str) -> ModuleType:
-    """Import (once per process) a generated kernel module from ``path``.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The ``.py`` file.
-    module_name : str
-        Name under which it is registered in ``sys.modules``.
-
-    Returns
-    -------
-    module
-    """
-    mod = sys.modules.get(module_name)
-    if mod is not None:
-        return mod
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:  # pragma: no cover - defensive
-        raise ImportError(f"cannot import generated model {path}")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = mod
-    try:
-        spec.loader.exec_module(mod)
-    except BaseException:
-        del sys.modules[module_name]
-        raise
-    return mod

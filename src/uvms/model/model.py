@@ -24,7 +24,7 @@ import numpy as np
 
 from uvms.cache import cache_dir
 from uvms.errors import ConfigError
-from uvms.model import codegen
+from uvms.model import _files
 from uvms.validation import check_state
 
 
@@ -114,7 +114,7 @@ def structure_key(structure: dict[str, Any]) -> str:
     str
         A 20-character hexadecimal key.
     """
-    blob = json.dumps({"structure": structure, "codegen": codegen.CODEGEN_VERSION},
+    blob = json.dumps({"structure": structure, "codegen": _files.CODEGEN_VERSION},
                       sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
@@ -151,6 +151,8 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
         except (OSError, ValueError):
             from_cache = False
     if not from_cache:
+        from uvms.model import codegen  # SymPy only when deriving
+
         sym = derive()
         source = codegen.generate_source(sym, key)
         meta = {
@@ -159,9 +161,9 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
             "structure": structure,
         }
         _write_pickle(folder / f"uvms_model_{key}.sym.pickle", sym)
-        codegen.write_atomic(src, source)
-        codegen.write_atomic(meta_path, json.dumps(meta, indent=1))
-    mod = codegen.import_generated(src, f"uvms_model_{key}")
+        _files.write_atomic(src, source)
+        _files.write_atomic(meta_path, json.dumps(meta, indent=1))
+    mod = _files.import_generated(src, f"uvms_model_{key}")
     kernels = ModelKernels(**{name: getattr(mod, name) for name in ModelKernels._fields})
     st = CompiledStructure(
         key=key, names=tuple(meta["names"]), param_names=tuple(meta["param_names"]),
@@ -277,11 +279,19 @@ class Model:
         -------
         Model
         """
-        fields = {f.name for f in dataclasses.fields(self.params)}
-        for k in changes:
-            if k not in fields:
-                raise ConfigError(k, "unknown parameter", ", ".join(sorted(fields)))
-        return Model(self._st, dataclasses.replace(self.params, **changes))
+        if hasattr(self.params, "replace"):
+            new = self.params.replace(**changes)
+        else:
+            fields = {f.name for f in dataclasses.fields(self.params)}
+            for k in changes:
+                if k not in fields:
+                    raise ConfigError(k, "unknown parameter", ", ".join(sorted(fields)))
+            new = dataclasses.replace(self.params, **changes)
+        if hasattr(new, "structure") and structure_key(new.structure()) != self.key:
+            bad = ", ".join(sorted(changes))
+            raise ConfigError(bad, "changes the model structure (e.g. a DH length to or "
+                              "from zero); build a new model instead")
+        return Model(self._st, new)
 
     def symbolic(self):
         """Return the symbolic derivation (:class:`~uvms.model.symbolic.SymbolicModel`).

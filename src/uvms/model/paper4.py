@@ -12,11 +12,8 @@ import dataclasses
 import math
 from typing import Any
 
-import sympy as sp
-
 from uvms.errors import ConfigError
 from uvms.model.model import Model, get_structure
-from uvms.model.symbolic import SymbolicModel, lagrange
 from uvms.validation import check_nonnegative, check_positive, check_vector
 
 ENERGY_CHOICES = ("exact", "literal")
@@ -110,7 +107,7 @@ PARAM_ORDER = ("m_v", "m_l", "l_v", "l_l", "dia", "I_v", "E1", "E2", "E3", "E4",
                "F1", "F2", "F3", "F4", "rho", "g")
 
 
-def derive_paper_4dof(energy: str = "exact", restoring: str = "full") -> SymbolicModel:
+def derive_paper_4dof(energy: str = "exact", restoring: str = "full"):
     """Derive the 4-DOF model symbolically (READING.md §2).
 
     Parameters
@@ -126,6 +123,10 @@ def derive_paper_4dof(energy: str = "exact", restoring: str = "full") -> Symboli
     -------
     SymbolicModel
     """
+    import sympy as sp  # only when deriving
+
+    from uvms.model.symbolic import lagrange
+
     P = {name: sp.Symbol(name, real=True) for name in PARAM_ORDER}
     x, z, th, ph = q = sp.symbols("x z pitch joint", real=True)
     qd = sp.symbols("xd zd pitchd jointd", real=True)

@@ -41,6 +41,10 @@ class SymbolicModel:
         Generalized drag forces, ``(n, 1)``.
     h : sympy.Matrix
         Restoring forces, ``(n, 1)``.
+    defs : list of (sympy.Symbol, sympy.Expr)
+        Intermediate quantities (partial derivatives ``∂M_kj/∂q_i``, strip
+        velocities, ...) in dependency order; ``C``, ``C_matrix`` and ``D``
+        may refer to their symbols.  :meth:`expand` substitutes them.
     extra : dict
         Free-form notes of the builder (e.g. which switches were used).
     """
@@ -55,7 +59,24 @@ class SymbolicModel:
     C_matrix: sp.Matrix
     D: sp.Matrix
     h: sp.Matrix
+    defs: list = field(default_factory=list)
     extra: dict = field(default_factory=dict)
+
+    def expand(self, expr):
+        """Substitute every intermediate symbol of :attr:`defs` into ``expr``.
+
+        Parameters
+        ----------
+        expr : sympy.Expr or sympy.Matrix
+            An expression that may contain symbols of :attr:`defs`.
+
+        Returns
+        -------
+        sympy.Expr or sympy.Matrix
+        """
+        for sym, value in reversed(self.defs):
+            expr = expr.xreplace({sym: value})
+        return expr
 
 
 def _simplify_entry(expr: sp.Expr, simplify: bool) -> sp.Expr:
@@ -96,7 +117,7 @@ def mass_matrix_from_energy(T: sp.Expr, qd: tuple, simplify: bool = True) -> sp.
     return M
 
 
-def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple) -> sp.Matrix:
+def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple, dM: list | None = None) -> sp.Matrix:
     """Coriolis matrix from Christoffel symbols of the first kind.
 
     ``C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i``; with this
@@ -108,6 +129,8 @@ def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple) -> sp.Matrix:
         Mass matrix.
     q, qd : tuple of sympy.Symbol
         Coordinates and rates.
+    dM : list of sympy.Matrix, optional
+        Precomputed ``∂M/∂q_i``.
 
     Returns
     -------
@@ -115,17 +138,39 @@ def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple) -> sp.Matrix:
         ``(n, n)`` Coriolis matrix.
     """
     n = len(q)
-    dM = [M.diff(qi) for qi in q]  # dM[i][k, j] = ∂M_kj/∂q_i
+    if dM is None:
+        dM = [M.diff(qi) for qi in q]  # dM[i][k, j] = ∂M_kj/∂q_i
     C = sp.zeros(n, n)
     for k in range(n):
         for j in range(n):
-            s = 0
+            terms = []
             for i in range(n):
                 g = dM[i][k, j] + dM[j][k, i] - dM[k][i, j]
                 if g != 0:
-                    s += sp.Rational(1, 2) * g * qd[i]
-            C[k, j] = sp.expand(s)
+                    terms.append(g * qd[i])
+            C[k, j] = sp.Rational(1, 2) * sp.Add(*terms)
     return C
+
+
+def _partials(M: sp.Matrix, q: tuple, defs: list) -> list:
+    """``∂M/∂q_i`` as matrices of named symbols, appending their values to ``defs``.
+
+    Naming each non-zero partial keeps ``C`` (a double sum over them) small
+    enough for common-subexpression elimination of the 8-DOF model.
+    """
+    n = len(q)
+    out = []
+    for i, qi in enumerate(q):
+        Di = sp.zeros(n, n)
+        for k in range(n):
+            for j in range(k, n):
+                d = sp.diff(M[k, j], qi)
+                if d != 0:
+                    s = sp.Symbol(f"dM_{i}_{k}_{j}", real=True)
+                    defs.append((s, d))
+                    Di[k, j] = Di[j, k] = s
+        out.append(Di)
+    return out
 
 
 def lagrange(
@@ -139,6 +184,7 @@ def lagrange(
     M: sp.Matrix | None = None,
     h: sp.Matrix | None = None,
     simplify: bool = True,
+    defs: list | None = None,
     extra: dict | None = None,
 ) -> SymbolicModel:
     """Derive every term of the equations of motion by Lagrange.
@@ -161,6 +207,8 @@ def lagrange(
         default ``∂u/∂q``.
     simplify : bool
         Apply ``trigsimp`` to the entries of ``M``.
+    defs : list of (sympy.Symbol, sympy.Expr), optional
+        Intermediate symbols used by ``D``.
     extra : dict, optional
         Notes stored in the result.
 
@@ -171,19 +219,23 @@ def lagrange(
     n = len(q)
     if M is None:
         M = mass_matrix_from_energy(T, qd, simplify)
-    # Eq. 8: C = d/dt(∂T/∂q̇) − ∂T/∂q − M q̈, with ∂T/∂q̇ = M q̇ (T quadratic in q̇),
-    # so d/dt(∂T/∂q̇) − M q̈ = Σ_i ∂(M q̇)/∂q_i q̇_i.
-    qd_vec = sp.Matrix(qd)
-    p = M * qd_vec
-    Tq = sp.Rational(1, 2) * (qd_vec.T * M * qd_vec)[0, 0]
+    # Eq. 8: C = d/dt(∂T/∂q̇) − ∂T/∂q − M q̈.  With T = ½ q̇ᵀ M q̇,
+    # d/dt(∂T/∂q̇) − M q̈ = Σ_ij ∂M_kj/∂q_i q̇_i q̇_j and ∂T/∂q_k = ½ q̇ᵀ ∂M/∂q_k q̇.
+    defs = list(defs or [])
+    dM = _partials(M, q, defs)
     C = sp.zeros(n, 1)
     for k in range(n):
-        s = sum((sp.diff(p[k], q[i]) * qd[i] for i in range(n)), sp.Integer(0))
-        C[k] = sp.expand(s - sp.diff(Tq, q[k]))
-    Cm = christoffel_matrix(M, q, qd)
+        terms = []
+        for i in range(n):
+            for j in range(n):
+                g = dM[i][k, j] - sp.Rational(1, 2) * dM[k][i, j]
+                if g != 0:
+                    terms.append(g * qd[i] * qd[j])
+        C[k] = sp.Add(*terms)
+    Cm = christoffel_matrix(M, q, qd, dM)
     if h is None:
-        h = sp.Matrix([sp.expand(sp.diff(u, qi)) for qi in q])
+        h = sp.Matrix([sp.diff(u, qi) for qi in q])
     return SymbolicModel(
         q=tuple(q), qd=tuple(qd), params=tuple(params), T=T, u=u, M=M, C=C,
-        C_matrix=Cm, D=sp.Matrix(D), h=sp.Matrix(h), extra=dict(extra or {}),
+        C_matrix=Cm, D=sp.Matrix(D), h=sp.Matrix(h), defs=defs, extra=dict(extra or {}),
     )

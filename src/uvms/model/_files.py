@@ -1,0 +1,75 @@
+"""File handling of generated model modules (no SymPy: used on every cached load)."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+from types import ModuleType
+
+#: Bump when the generated code changes shape, so old cache files are ignored.
+CODEGEN_VERSION = 3
+
+KERNEL_NAMES = (
+    "mass_matrix",
+    "coriolis",
+    "coriolis_matrix",
+    "drag",
+    "restoring",
+    "forward_dynamics",
+    "kinetic_energy",
+    "potential_energy",
+)
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Destination.
+    text : str
+        Content.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def import_generated(path: Path, module_name: str) -> ModuleType:
+    """Import (once per process) a generated kernel module from ``path``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The ``.py`` file.
+    module_name : str
+        Name under which it is registered in ``sys.modules``.
+
+    Returns
+    -------
+    module
+    """
+    mod = sys.modules.get(module_name)
+    if mod is not None:
+        return mod
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    if spec is None or spec.loader is None:  # pragma: no cover - defensive
+        raise ImportError(f"cannot import generated model {path}")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[module_name]
+        raise
+    return mod

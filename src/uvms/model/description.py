@@ -1,0 +1,386 @@
+"""Description of a UVMS: spherical vehicle + DH manipulator + mount + active coordinates.
+
+These frozen dataclasses validate every value on construction and split it in
+two: the *structure* (which coordinates are active, the DH angles ``α`` and
+offsets ``θ0``, the mount direction, the switches) that changes the symbolic
+derivation and keys the disk cache, and the *runtime* values (masses, lengths,
+diameters, hydrodynamic coefficients, ``ρ``, ``g``) that fill the parameter
+vector ``p`` and can change without re-deriving anything.
+
+Conventions (ours, see docs/model.md): world frame with z **up**, gravity
+``−g ẑ``; vehicle coordinates ``x, y, z`` (centre of the sphere, world frame)
+and Z-Y-X Euler angles ``yaw, pitch, roll`` (the paper's ``q_z, q_y, q_x``,
+Eq. 7), ``R = Rz(yaw) Ry(pitch) Rx(roll)``; revolute joints with standard DH
+``A = Rz(θ) Tz(d) Tx(a) Rx(α)``, ``θ = q + θ0``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from uvms.errors import ConfigError
+from uvms.validation import (
+    check_nonnegative,
+    check_positive,
+    check_real,
+    check_vector,
+)
+
+VEHICLE_COORDINATES = ("x", "y", "z", "yaw", "pitch", "roll")
+ENERGY_CHOICES = ("exact", "literal")
+RESTORING_CHOICES = ("full", "paper")
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+@dataclasses.dataclass(frozen=True)
+class Vehicle:
+    """Spherical vehicle (paper Section 2, Eq. 3–5, 11, 13).
+
+    Parameters
+    ----------
+    mass : float
+        ``m_v`` [kg] (Table 3: 100).
+    radius : float
+        ``l_v`` [m], the sphere's radius (Table 3: 1).
+    inertia : tuple of float or None
+        ``(I_x, I_y, I_z)`` about the body axes [kg m²]; ``None``: Eq. 3,
+        ``(8/15) π ρ l_v⁵`` each.
+    volume : float or None
+        Displaced volume ``V_v`` [m³]; ``None``: ``(4/3) π l_v³``.
+    added_mass : tuple of float or None
+        Diagonal ``M_Av`` on (surge, sway, heave, roll-x, pitch-y, yaw-z
+        rates) [kg, kg, kg, kg m², kg m², kg m²]; ``None``: Eq. 5,
+        ``(⅔πρl_v³,)*3 + (0, 0, 0)``.
+    d_t : float
+        Translational quadratic drag coefficient of Eq. 11 [kg/m] (ours: 5).
+    d1 : float
+        Rotational quadratic drag coefficient of Eq. 11 [kg m²] (ours: 1).
+    d2 : float
+        Rotational linear drag coefficient of Eq. 11 [kg m²/s] (ours: 0).
+    """
+
+    mass: float = 100.0
+    radius: float = 1.0
+    inertia: tuple[float, float, float] | None = None
+    volume: float | None = None
+    added_mass: tuple[float, ...] | None = None
+    d_t: float = 5.0
+    d1: float = 1.0
+    d2: float = 0.0
+
+    def __post_init__(self) -> None:
+        _set(self, "mass", check_positive("vehicle.mass", self.mass, "kg"))
+        _set(self, "radius", check_positive("vehicle.radius", self.radius, "m"))
+        if self.inertia is not None:
+            v = check_vector("vehicle.inertia", self.inertia, 3)
+            for i, x in enumerate(v):
+                check_positive(f"vehicle.inertia[{i}]", x, "kg m^2")
+            _set(self, "inertia", v)
+        if self.volume is not None:
+            _set(self, "volume", check_nonnegative("vehicle.volume", self.volume, "m^3"))
+        if self.added_mass is not None:
+            _set(self, "added_mass",
+                 check_vector("vehicle.added_mass", self.added_mass, 6, nonnegative=True))
+        for name in ("d_t", "d1", "d2"):
+            _set(self, name, check_nonnegative(f"vehicle.{name}", getattr(self, name)))
+
+
+@dataclasses.dataclass(frozen=True)
+class DHLink:
+    """One revolute joint and the rigid link it drives (standard DH, Table 1).
+
+    The link is modelled as a slender uniform rod from the origin of the
+    previous DH frame to the origin of this one (length ``√(a² + d²)``, centre
+    of mass at mid-length, inertia ``m L²/12`` about axes across the rod and
+    none along it), with displaced volume ``π (dia/2)² L``.
+
+    Parameters
+    ----------
+    name : str
+        Link name; runtime parameters are named after it, e.g. ``m_<name>``.
+    joint : str
+        Name of the joint coordinate, e.g. ``"q1"``.
+    a : float
+        DH link length ``a`` [m] (runtime).
+    alpha : float
+        DH twist ``α`` [rad] (structural).
+    d : float
+        DH offset ``d`` [m] (runtime).
+    theta0 : float
+        Joint angle offset [rad], ``θ = q + θ0`` (structural).
+    mass : float
+        Link mass [kg].
+    diameter : float
+        Link diameter [m] (buoyancy and strip drag, Eq. 9–10).
+    c_d : float
+        Cross-flow drag coefficient of the strips (Eq. 9).
+    """
+
+    name: str
+    joint: str
+    a: float
+    alpha: float
+    d: float = 0.0
+    theta0: float = 0.0
+    mass: float = 1.0
+    diameter: float = 0.1
+    c_d: float = 1.0
+
+    def __post_init__(self) -> None:
+        for fld in ("name", "joint"):
+            v = getattr(self, fld)
+            if not isinstance(v, str) or not v.isidentifier():
+                raise ConfigError(f"link.{fld}", f"must be an identifier, got {v!r}",
+                                  "letters, digits, _")
+        f = f"link[{self.name}]"
+        _set(self, "a", check_nonnegative(f"{f}.a", self.a, "m"))
+        _set(self, "alpha", check_real(f"{f}.alpha", self.alpha))
+        _set(self, "d", check_real(f"{f}.d", self.d))
+        _set(self, "theta0", check_real(f"{f}.theta0", self.theta0))
+        _set(self, "mass", check_positive(f"{f}.mass", self.mass, "kg"))
+        _set(self, "diameter", check_positive(f"{f}.diameter", self.diameter, "m"))
+        _set(self, "c_d", check_nonnegative(f"{f}.c_d", self.c_d))
+        if math.hypot(self.a, self.d) <= 0.0:
+            raise ConfigError(f"{f}.a", "link length sqrt(a^2 + d^2) must be > 0",
+                              "a > 0 or d != 0")
+
+
+@dataclasses.dataclass(frozen=True)
+class Mount:
+    """Where the manipulator's base frame sits on the vehicle.
+
+    Parameters
+    ----------
+    direction : tuple of float
+        Unit vector in the body frame; the base origin is at
+        ``radius · direction`` on the sphere's surface (Table 1, row 3:
+        ``(0, 0, 1)``, i.e. ``l_v`` along the body z axis).
+    rpy : tuple of float
+        Fixed rotation of the base frame relative to the body frame,
+        ``Rz(rpy[2]) Ry(rpy[1]) Rx(rpy[0])`` [rad].
+    """
+
+    direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        d = check_vector("mount.direction", self.direction, 3)
+        norm = math.sqrt(sum(x * x for x in d))
+        if abs(norm - 1.0) > 1e-9:
+            raise ConfigError("mount.direction", f"must be a unit vector, norm {norm:g}",
+                              "norm 1")
+        _set(self, "direction", d)
+        _set(self, "rpy", check_vector("mount.rpy", self.rpy, 3))
+
+
+@dataclasses.dataclass(frozen=True)
+class UVMSDescription:
+    """A UVMS to be derived by :func:`uvms.model.build_model`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The spherical vehicle.
+    links : tuple of DHLink
+        The manipulator, base to tip.
+    mount : Mount
+        Placement of the manipulator base on the vehicle.
+    active : tuple of str or None
+        Generalized coordinates kept, in this order; the others are locked at
+        0.  ``None``: all of ``x, y, z, yaw, pitch, roll`` then the joints.
+    energy : {"exact", "literal"}
+        ``"exact"`` (ours): rigid-body rotational energy from body angular
+        velocities; ``"literal"``: Eq. 2 as printed (Euler-angle rates and
+        joint rates squared).
+    restoring : {"full", "paper"}
+        ``"full"`` (ours): ``h = ∂u/∂q``; ``"paper"``: only heave (vehicle's
+        net weight, Eq. 16) and the last joint (Eq. 17) are kept.
+    rho : float
+        Water density [kg/m³].
+    g : float
+        Gravity [m/s²].
+    gauss_points : int
+        Gauss–Legendre points per link for the strip-theory drag (Eq. 9–10).
+    """
+
+    vehicle: Vehicle = dataclasses.field(default_factory=Vehicle)
+    links: tuple[DHLink, ...] = ()
+    mount: Mount = dataclasses.field(default_factory=Mount)
+    active: tuple[str, ...] | None = None
+    energy: str = "exact"
+    restoring: str = "full"
+    rho: float = 1000.0
+    g: float = 9.81
+    gauss_points: int = 5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.vehicle, Vehicle):
+            raise ConfigError("vehicle", "must be a Vehicle")
+        if not isinstance(self.mount, Mount):
+            raise ConfigError("mount", "must be a Mount")
+        links = tuple(self.links)
+        for k in links:
+            if not isinstance(k, DHLink):
+                raise ConfigError("links", f"entries must be DHLink, got {type(k).__name__}")
+        _set(self, "links", links)
+        names = [k.name for k in links]
+        if len(set(names)) != len(names):
+            raise ConfigError("links", f"link names must be unique, got {names}")
+        joints = [k.joint for k in links]
+        all_coords = VEHICLE_COORDINATES + tuple(joints)
+        if len(set(all_coords)) != len(all_coords):
+            raise ConfigError("links", "joint names must be unique and differ from "
+                              f"{', '.join(VEHICLE_COORDINATES)}, got {joints}")
+        if self.active is not None:
+            act = tuple(self.active)
+            if not act:
+                raise ConfigError("active", "must name at least one coordinate",
+                                  ", ".join(all_coords))
+            for a in act:
+                if a not in all_coords:
+                    raise ConfigError("active", f"unknown coordinate {a!r}",
+                                      ", ".join(all_coords))
+            if len(set(act)) != len(act):
+                raise ConfigError("active", f"duplicate coordinates in {act}")
+            _set(self, "active", act)
+        if self.energy not in ENERGY_CHOICES:
+            raise ConfigError("energy", f"unknown choice {self.energy!r}",
+                              ", ".join(ENERGY_CHOICES))
+        if self.restoring not in RESTORING_CHOICES:
+            raise ConfigError("restoring", f"unknown choice {self.restoring!r}",
+                              ", ".join(RESTORING_CHOICES))
+        _set(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
+        _set(self, "g", check_nonnegative("g", self.g, "m/s^2"))
+        if (isinstance(self.gauss_points, bool) or not isinstance(self.gauss_points, int)
+                or not 1 <= self.gauss_points <= 20):
+            raise ConfigError("gauss_points", f"must be an integer, got {self.gauss_points!r}",
+                              "1..20")
+        if self.vehicle.inertia is None and self.rho == 0.0:
+            raise ConfigError("vehicle.inertia", "is zero by Eq. 3 when rho = 0; give it",
+                              "(0, inf) kg m^2")
+
+    # -- names ------------------------------------------------------------
+    @property
+    def all_coordinates(self) -> tuple[str, ...]:
+        """Every coordinate of the description (active or locked)."""
+        return VEHICLE_COORDINATES + tuple(k.joint for k in self.links)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """The active generalized coordinates, in order."""
+        return self.active if self.active is not None else self.all_coordinates
+
+    def runtime_names(self) -> tuple[str, ...]:
+        """Names of the runtime parameter vector ``p``, in order.
+
+        Returns
+        -------
+        tuple of str
+        """
+        names = ["m_v", "l_v", "V_v", "I_x", "I_y", "I_z"]
+        names += [f"A{i}" for i in range(1, 7)]
+        names += ["d_t", "d1", "d2", "rho", "g"]
+        for k in self.links:
+            names += [f"m_{k.name}", f"a_{k.name}", f"d_{k.name}",
+                      f"dia_{k.name}", f"cd_{k.name}"]
+        return tuple(names)
+
+    def runtime_values(self) -> dict[str, float]:
+        """Values of the runtime parameters by name (defaults of Eq. 3 and 5 resolved).
+
+        Returns
+        -------
+        dict of str to float
+        """
+        v = self.vehicle
+        r = v.radius
+        inertia = v.inertia or (8.0 / 15.0 * math.pi * self.rho * r**5,) * 3
+        added = v.added_mass or (2.0 / 3.0 * math.pi * self.rho * r**3,) * 3 + (0.0,) * 3
+        vol = v.volume if v.volume is not None else 4.0 / 3.0 * math.pi * r**3
+        out = {"m_v": v.mass, "l_v": r, "V_v": vol,
+               "I_x": inertia[0], "I_y": inertia[1], "I_z": inertia[2],
+               "d_t": v.d_t, "d1": v.d1, "d2": v.d2, "rho": self.rho, "g": self.g}
+        out.update({f"A{i + 1}": a for i, a in enumerate(added)})
+        for k in self.links:
+            out.update({f"m_{k.name}": k.mass, f"a_{k.name}": k.a, f"d_{k.name}": k.d,
+                        f"dia_{k.name}": k.diameter, f"cd_{k.name}": k.c_d})
+        return out
+
+    def structure(self) -> dict[str, Any]:
+        """JSON-serialisable description of what the derivation depends on.
+
+        Returns
+        -------
+        dict
+            Active coordinates, DH angles, mount, switches, runtime names.
+        """
+        return {
+            "model": "uvms-description",
+            "coordinates": list(self.coordinates),
+            "links": [[k.name, k.joint, repr(k.alpha), repr(k.theta0),
+                       k.a == 0.0, k.d == 0.0] for k in self.links],
+            "mount": [list(map(repr, self.mount.direction)), list(map(repr, self.mount.rpy))],
+            "energy": self.energy,
+            "restoring": self.restoring,
+            "gauss_points": self.gauss_points,
+            "params": list(self.runtime_names()),
+        }
+
+    def replace(self, **changes: Any) -> UVMSDescription:
+        """Return a copy with fields or runtime parameters changed.
+
+        Parameters
+        ----------
+        **changes
+            Either fields of this class (``rho``, ``vehicle``, ...) or runtime
+            parameter names (``m_v``, ``m_<link>``, ``dia_<link>`` ...).
+            Changing a DH ``a``/``d`` between zero and non-zero changes the
+            structure and is refused (build a new model instead).
+
+        Returns
+        -------
+        UVMSDescription
+        """
+        own = {f.name for f in dataclasses.fields(self)}
+        direct = {k: v for k, v in changes.items() if k in own}
+        veh: dict[str, Any] = {}
+        links = {k.name: {} for k in self.links}
+        vmap = {"m_v": "mass", "l_v": "radius", "V_v": "volume", "d_t": "d_t",
+                "d1": "d1", "d2": "d2"}
+        lmap = {"m": "mass", "a": "a", "d": "d", "dia": "diameter", "cd": "c_d"}
+        inertia = list(self.runtime_values()[n] for n in ("I_x", "I_y", "I_z"))
+        added = list(self.runtime_values()[f"A{i}"] for i in range(1, 7))
+        touched_i = touched_a = False
+        for key, value in changes.items():
+            if key in own:
+                continue
+            if key in vmap:
+                veh[vmap[key]] = value
+            elif key in ("I_x", "I_y", "I_z"):
+                inertia["xyz".index(key[-1])] = value
+                touched_i = True
+            elif key.startswith("A") and key[1:].isdigit() and 1 <= int(key[1:]) <= 6:
+                added[int(key[1:]) - 1] = value
+                touched_a = True
+            else:
+                pre, _, lname = key.partition("_")
+                if pre in lmap and lname in links:
+                    links[lname][lmap[pre]] = value
+                else:
+                    raise ConfigError(key, "unknown parameter",
+                                      ", ".join(sorted(own | set(self.runtime_names()))))
+        if touched_i:
+            veh["inertia"] = tuple(inertia)
+        if touched_a:
+            veh["added_mass"] = tuple(added)
+        new_vehicle = dataclasses.replace(self.vehicle, **veh) if veh else self.vehicle
+        new_links = tuple(dataclasses.replace(k, **links[k.name]) if links[k.name] else k
+                          for k in self.links)
+        new = dataclasses.replace(self, vehicle=direct.pop("vehicle", new_vehicle),
+                                  links=direct.pop("links", new_links), **direct)
+        return new

@@ -1,0 +1,35 @@
+"""Build a :class:`~uvms.model.model.Model` from a :class:`UVMSDescription`."""
+
+from __future__ import annotations
+
+from uvms.errors import ConfigError
+from uvms.model.description import VEHICLE_COORDINATES, UVMSDescription
+from uvms.model.model import Model, get_structure
+
+
+def build_model(desc: UVMSDescription, params=None) -> Model:
+    """Derive (or load from the cache) and compile the model of a UVMS.
+
+    Parameters
+    ----------
+    desc : UVMSDescription
+        The system; its structure keys the cache, its values fill ``p``.
+    params : object, optional
+        Parameter object stored as ``Model.params`` (must provide
+        ``runtime_values()``, and ``replace(**changes)`` for
+        ``with_params``); default ``desc`` itself.
+
+    Returns
+    -------
+    Model
+    """
+    if not isinstance(desc, UVMSDescription):
+        raise ConfigError("description", f"must be a UVMSDescription, got {type(desc).__name__}")
+    angular = tuple(c not in VEHICLE_COORDINATES[:3] for c in desc.coordinates)
+    def _derive():
+        from uvms.model.builder import derive  # SymPy only when deriving
+
+        return derive(desc)
+
+    st = get_structure(desc.structure(), _derive, angular)
+    return Model(st, desc if params is None else params)
