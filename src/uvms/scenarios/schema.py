@@ -73,19 +73,16 @@ def _int(field: str, value: Any, low: int, high: int | None = None) -> int:
     return int(value)
 
 
-def _plant_fields(model: str) -> tuple[Any, list[str]] | tuple[None, None]:
-    """The parameter dataclass of a known model and its field names (None if unknown)."""
+def _plant_fields(model: str) -> tuple[Any, list[str], tuple[str, ...]]:
+    """Parameter dataclass of a known model, its field names and its structural keys."""
     if model == "paper-4dof":
         from uvms.model import Paper4DOFParams
 
-        return Paper4DOFParams, [f.name for f in dataclasses.fields(Paper4DOFParams)]
-    if model == "paper-8dof":
-        try:
-            from uvms.model import Paper8DOFParams  # type: ignore[attr-defined]
-        except ImportError:
-            return None, None
-        return Paper8DOFParams, [f.name for f in dataclasses.fields(Paper8DOFParams)]
-    return None, None
+        return (Paper4DOFParams, [f.name for f in dataclasses.fields(Paper4DOFParams)],
+                ("energy", "restoring"))
+    from uvms.model import Paper8DOFParams
+
+    return Paper8DOFParams, [f.name for f in dataclasses.fields(Paper8DOFParams)], ()
 
 
 def _plant(raw: dict) -> dict:
@@ -94,10 +91,12 @@ def _plant(raw: dict) -> dict:
     _choice("plant.model", model, tuple(MODELS))
     plant["model"] = model
     n = MODELS[model][0]
-    params_cls, fields = _plant_fields(model)
-    allowed = ["model", "q0", "qd0", "schedule"] + (fields or [])
-    if fields is not None:
-        _keys(plant, allowed, "plant")
+    params_cls, fields, structural = _plant_fields(model)
+    _keys(plant, ["model", "q0", "qd0", "schedule", *fields, *structural], "plant")
+    choices = {"energy": ("exact", "literal"), "restoring": ("full", "paper")}
+    for key in structural:
+        if key in plant:
+            _choice(f"plant.{key}", plant[key], choices[key])
     for key in ("q0", "qd0"):
         if key in plant:
             from uvms.control.base import per_dof
@@ -111,14 +110,13 @@ def _plant(raw: dict) -> dict:
     for name, text in sched.items():
         compile_expression(text, f"plant.schedule.{name}")
     plant["schedule"] = dict(sched)
-    if params_cls is not None:
-        kw = {k: v for k, v in plant.items() if k in fields}
-        try:
-            params_cls(**kw)
-        except ConfigError as exc:
-            raise ConfigError(f"plant.{exc.field}", exc.problem, exc.allowed) from None
-        except TypeError as exc:  # e.g. a list where a number is expected
-            raise ConfigError("plant", str(exc)) from None
+    kw = {k: v for k, v in plant.items() if k in fields}
+    try:
+        params_cls(**kw)
+    except ConfigError as exc:
+        raise ConfigError(f"plant.{exc.field}", exc.problem, exc.allowed) from None
+    except TypeError as exc:  # e.g. a list where a number is expected
+        raise ConfigError("plant", str(exc)) from None
     return plant
 
 

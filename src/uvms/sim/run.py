@@ -15,8 +15,13 @@ from uvms.sim.simulator import Result, simulate
 if TYPE_CHECKING:
     from uvms.scenarios import Scenario
 
-_BASE_MODELS: dict[str, Any] = {}
+_BASE_MODELS: dict[tuple, Any] = {}
 _MODELS: dict[tuple, Any] = {}
+
+#: Plant keys that select the model's structure (a different derivation), per model.
+STRUCTURAL = {"paper-4dof": ("energy", "restoring"),
+              "paper-8dof": ("energy", "restoring", "active", "gauss_points")}
+_FACTORIES = {"paper-4dof": "paper_4dof", "paper-8dof": "paper_8dof"}
 
 
 def _freeze(value: Any) -> Any:
@@ -31,30 +36,30 @@ def resolve_model(plant: Mapping[str, Any]) -> Any:
     Parameters
     ----------
     plant : mapping
-        ``model`` and parameter values (``q0``, ``qd0``, ``schedule`` are ignored).
+        ``model``, structural options (``energy``, ``restoring``, ...) and parameter
+        values (``q0``, ``qd0``, ``schedule`` are ignored).
 
     Returns
     -------
     Model
     """
     name = plant["model"]
-    params = {k: _freeze(v) for k, v in plant.items()
-              if k not in ("model", "q0", "qd0", "schedule")}
-    key = (name, tuple(sorted(params.items())))
+    structural = STRUCTURAL.get(name, ())
+    skip = ("model", "q0", "qd0", "schedule")
+    struct = {k: _freeze(v) for k, v in plant.items() if k in structural}
+    params = {k: _freeze(v) for k, v in plant.items() if k not in skip and k not in structural}
+    key = (name, tuple(sorted(struct.items())), tuple(sorted(params.items())))
     hit = _MODELS.get(key)
     if hit is not None:
         return hit
-    base = _BASE_MODELS.get(name)
-    if base is None:
-        import uvms.model as um
-
-        factory = {"paper-4dof": "paper_4dof", "paper-8dof": "paper_8dof"}[name]
-        if not hasattr(um, factory):
-            raise ConfigError("plant.model", f"model {name!r} is not available in this build",
-                              "paper-4dof")
-        base = getattr(um, factory)()
-        _BASE_MODELS[name] = base
+    bkey = (name, tuple(sorted(struct.items())))
     try:
+        base = _BASE_MODELS.get(bkey)
+        if base is None:
+            import uvms.model as um
+
+            base = getattr(um, _FACTORIES[name])(**struct)
+            _BASE_MODELS[bkey] = base
         model = base.with_params(**params) if params else base
     except ConfigError as exc:
         raise ConfigError(f"plant.{exc.field}", exc.problem, exc.allowed) from None

@@ -32,8 +32,8 @@ from uvms.sim.codegen import loop_module
 from uvms.sim.expr import STACK, compile_expression, pack_schedules
 
 #: Names of plant parameters that the "rigid" nominal model zeroes (hydrodynamic terms).
-HYDRO_PREFIXES = ("E", "F")
-HYDRO_NAMES = ("rho", "c_d", "d_t", "d1", "d2")
+HYDRO_PREFIXES = ("E", "F", "A")
+HYDRO_NAMES = ("rho", "c_d", "cd_d", "cd_l", "d_t", "d1", "d2")
 
 
 @dataclasses.dataclass
@@ -98,9 +98,10 @@ def nominal_parameters(plant: Any, kind: str) -> np.ndarray:
         The plant.
     kind : {"full", "rigid"}
         ``"full"``: the plant's parameters (without schedules); ``"rigid"``:
-        added mass (``E*``), drag (``F*``, ``c_d``, ``d_t``, ``d1``, ``d2``) and
-        buoyancy (``rho``) set to zero, keeping the rigid-body inertia (``I_v``
-        is a runtime parameter evaluated from Eq. 3 before this).
+        added mass (``E*`` of the 4-DOF model, ``A*`` of the 8-DOF model), drag
+        (``F*``, ``c_d``, ``cd_*``, ``d_t``, ``d1``, ``d2``) and buoyancy (``rho``)
+        set to zero, keeping the rigid-body inertia (``I_v``, ``I_x``… are
+        runtime parameters evaluated from Eq. 3 before this).
 
     Returns
     -------
