@@ -140,6 +140,22 @@ def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
                      "unless the sliding terms act.")
 
 
+def _slowest_estimate(r: ResultLike) -> tuple[str, float, float | None] | None:
+    """(dof, L·M_ii/M̄_ii, duration) of the slowest per-dof estimate of a TDC run."""
+    M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
+    L = _get(r.scenario, "controller.L")
+    if M_bar is None or L is None:
+        return None
+    try:
+        M = model_for(r.scenario).mass_matrix(np.asarray(r.q)[0])
+    except Exception:  # reported by the estimator section
+        return None
+    a = tde_analysis(M, M_bar, float(L))
+    i = int(np.argmax(a["tau_approx"]))
+    duration = _get(r.scenario, "duration")
+    return r.names[i], float(a["tau_approx"][i]), float(duration) if duration else None
+
+
 def _estimator_sentence(name: str, r: ResultLike) -> str | None:
     """One sentence: the slowest per-dof estimator time constant of a TDC run, from M(q0)."""
     M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
@@ -215,6 +231,19 @@ def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
         out.append("Figs. 10 and 11 differ in L *and* in the disturbances, so the literal pair "
                    f"confounds them; the extra run `{L_ABLATION[0]}` changes only L. With the same "
                    "M̄, the estimator's time constants scale with L (analysis below).")
+        parts = []
+        for name in ("paper-fig10", "paper-fig11", "paper-fig10-calibrated",
+                     "paper-fig11-calibrated", L_ABLATION[0]):
+            slow = _slowest_estimate(runs[name]) if name in runs else None
+            if slow is not None:
+                dof, tau, _ = slow
+                parts.append(f"`{name}` (L = {fmt(_get(runs[name].scenario, 'controller.L'))} s) "
+                             f"{fmt(tau, 3)} s ({dof})")
+        if parts:
+            out.append("Slowest estimator time constant L·M_ii/M̄_ii at q(0): " + "; ".join(parts)
+                       + ". A larger L slows convergence visibly only when this time constant is "
+                       "comparable with the references' time scale (2 s rise, 1 rad/s circle), "
+                       "i.e. with M̄ far below M.")
     return out
 
 
