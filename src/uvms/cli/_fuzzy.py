@@ -1,0 +1,93 @@
+"""``uvms fuzzy``: evaluate and plot fuzzy inference systems.
+
+- ``uvms fuzzy eval FILE|paper --input s=0.2 --input sdot=-0.1 [--defuzzifier D] [--mode M]``
+  prints each output as ``name = value``.
+- ``uvms fuzzy plot FILE|paper --out DIR`` writes the membership functions of every
+  variable and the control surface (two inputs) as PNG and SVG (the paper's Figs. 5-7).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from uvms.errors import ConfigError
+from uvms.fuzzy.model import DEFUZZIFIERS, MODES, NO_FIRE
+
+
+def _load(args: argparse.Namespace):  # noqa: ANN202
+    from uvms.fuzzy.io import load_fis
+
+    options = {}
+    for key in ("defuzzifier", "mode", "n_samples", "no_fire"):
+        value = getattr(args, key, None)
+        if value is not None:
+            options[key] = value
+    return load_fis(args.fis, **options)
+
+
+def _parse_inputs(items: list[str] | None) -> dict[str, float]:
+    values: dict[str, float] = {}
+    for raw in items or ():
+        name, sep, text = raw.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ConfigError("--input", f"expected NAME=VALUE, got {raw!r}", "e.g. s=0.2")
+        try:
+            x = float(text)
+        except ValueError:
+            raise ConfigError(f"--input {name}", f"not a number: {text.strip()!r}") from None
+        if not math.isfinite(x):
+            raise ConfigError(f"--input {name}", f"must be finite, got {text.strip()!r}")
+        if name in values:
+            raise ConfigError(f"--input {name}", "given twice")
+        values[name] = x
+    return values
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    fis = _load(args)
+    values = _parse_inputs(args.input)
+    result = fis.evaluate(**values)
+    if not isinstance(result, dict):
+        result = {fis.outputs[0].name: result}
+    for name, value in result.items():
+        print(f"{name} = {float(value):.17g}")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from uvms.fuzzy.plots import plot_fis
+
+    fis = _load(args)
+    if args.resolution < 2:
+        raise ConfigError("--resolution", f"got {args.resolution}", "integer >= 2")
+    for p in plot_fis(fis, args.out, resolution=args.resolution):
+        print(p)
+    return 0
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("fis", metavar="FILE", help="'paper' or a .fis / .fll file")
+    p.add_argument("--defuzzifier", choices=DEFUZZIFIERS, help="override the file's defuzzifier")
+    p.add_argument("--mode", choices=MODES, help="exact (default), matlab or skfuzzy sampling")
+    p.add_argument("--n-samples", dest="n_samples", type=int, help="samples of the matlab/skfuzzy modes")
+    p.add_argument("--no-fire", dest="no_fire", choices=NO_FIRE, help="policy when no rule fires")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``uvms fuzzy eval`` and ``uvms fuzzy plot``."""
+    fuzzy = subparsers.add_parser("fuzzy", help="evaluate and plot fuzzy inference systems")
+    sub = fuzzy.add_subparsers(dest="fuzzy_command", metavar="ACTION")
+    fuzzy.set_defaults(func=lambda args: (fuzzy.print_help(), 2)[1])
+
+    ev = sub.add_parser("eval", help="evaluate a FIS at one input point")
+    _common(ev)
+    ev.add_argument("--input", "-i", action="append", metavar="NAME=VALUE", help="an input value (repeat)")
+    ev.set_defaults(func=_cmd_eval)
+
+    pl = sub.add_parser("plot", help="membership functions and control surface (PNG and SVG)")
+    _common(pl)
+    pl.add_argument("--out", required=True, help="output folder")
+    pl.add_argument("--resolution", type=int, default=81, help="surface grid points per axis")
+    pl.set_defaults(func=_cmd_plot)

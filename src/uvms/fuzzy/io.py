@@ -1,0 +1,616 @@
+"""Reading and writing MATLAB ``.fis`` and fuzzylite ``.fll`` files.
+
+Both writers emit numbers with :func:`repr` (shortest text that reads back to
+the same float), so ``load_fis(save_fis(fis))`` gives an equal :class:`FIS`.
+
+Extensions (documented in docs/fuzzy.md, ignored or unknown to the original tools):
+
+- ``.fis``: the MF types ``singletonmf [c]`` and ``pwlmf [x1 y1 x2 y2 ...]``,
+  ``DefuzzMethod='centre_average'``, and ``[System]`` keys ``UVMSMode``,
+  ``UVMSSamples``, ``UVMSNoFire``, ``UVMSNoFireValue`` written only when they
+  differ from the defaults (so the paper's file is plain MATLAB).
+- ``.fll``: the term ``Singleton c`` and a comment ``# uvms: mode=... no_fire=...``
+  (fuzzylite skips comments).  The no-fire policy also maps onto fuzzylite's
+  ``default:`` (value, ``nan`` for ``raise``) and ``lock-previous:`` (``hold``).
+
+Every problem in a file raises :class:`uvms.errors.FileFormatError` with the
+line number.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from uvms.errors import ConfigError, FileFormatError
+from uvms.fuzzy.model import FIS, Rule, Variable
+from uvms.fuzzy.terms import Term
+
+# ----------------------------------------------------------------- mappings
+_MATLAB_MF = {  # MATLAB name -> (our kind, MATLAB order -> our order)
+    "trimf": ("triangle", (0, 1, 2)),
+    "trapmf": ("trapezoid", (0, 1, 2, 3)),
+    "gaussmf": ("gaussian", (1, 0)),  # [sigma c] -> (mean, sigma)
+    "gauss2mf": ("gaussian2", (1, 0, 3, 2)),  # [s1 c1 s2 c2] -> (m1, s1, m2, s2)
+    "gbellmf": ("bell", (2, 0, 1)),  # [a b c] -> (center, width, slope)
+    "sigmf": ("sigmoid", (1, 0)),  # [a c] -> (center, slope)
+    "singletonmf": ("singleton", (0,)),
+}
+_KIND_TO_MATLAB = {v[0]: (k, v[1]) for k, v in _MATLAB_MF.items()}
+
+_FLL_TERM = {
+    "Triangle": "triangle",
+    "Trapezoid": "trapezoid",
+    "Gaussian": "gaussian",
+    "GaussianProduct": "gaussian2",
+    "Bell": "bell",
+    "Sigmoid": "sigmoid",
+    "Singleton": "singleton",
+    "Discrete": "piecewise_linear",
+}
+_KIND_TO_FLL = {v: k for k, v in _FLL_TERM.items()}
+_FLL_TNORM = {"Minimum": "min", "AlgebraicProduct": "prod"}
+_FLL_SNORM = {"Maximum": "max", "AlgebraicSum": "probor"}
+_FLL_DEFUZZ = {
+    "Centroid": "centroid",
+    "Bisector": "bisector",
+    "MeanOfMaximum": "mom",
+    "SmallestOfMaximum": "som",
+    "LargestOfMaximum": "lom",
+    "CentreAverage": "centre_average",
+}
+_FIS_DEFAULTS = {"mode": "exact", "n_samples": 101, "no_fire": "default", "no_fire_value": None}
+
+
+def _num(v: float) -> str:
+    if math.isnan(v):
+        return "nan"
+    if v == int(v) and abs(v) < 1e15 and not (v == 0 and math.copysign(1.0, v) < 0):
+        return str(int(v))
+    return repr(float(v))
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# ----------------------------------------------------------------- public API
+def load_fis(path_or_name: str | os.PathLike, **options: Any) -> FIS:
+    """Load a FIS.
+
+    Parameters
+    ----------
+    path_or_name : str or path
+        ``"paper"`` (the shipped ``paper.fis``), or a path ending in ``.fis`` or ``.fll``.
+    **options
+        FIS options that override the file's (e.g. ``mode="matlab"``).
+
+    Returns
+    -------
+    FIS
+    """
+    if str(path_or_name) == "paper":
+        text = resources.files("uvms.fuzzy").joinpath("data/paper.fis").read_text(encoding="utf-8")
+        fis = parse_fis(text, "paper.fis")
+    else:
+        path = Path(path_or_name)
+        if not path.is_file():
+            raise ConfigError("fis file", f"no such file {str(path)!r}", "'paper' or a .fis/.fll path")
+        text = path.read_text(encoding="utf-8")
+        suffix = path.suffix.lower()
+        if suffix == ".fis":
+            fis = parse_fis(text, str(path))
+        elif suffix == ".fll":
+            fis = parse_fll(text, str(path))
+        else:
+            raise ConfigError("fis file", f"unknown extension {suffix!r}", ".fis, .fll")
+    return fis.replace(**options) if options else fis
+
+
+def save_fis(fis: FIS, path: str | os.PathLike) -> Path:
+    """Write ``fis`` as ``.fis`` or ``.fll`` (by extension), atomically.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".fis":
+        text = to_fis_text(fis)
+    elif suffix == ".fll":
+        text = to_fll_text(fis)
+    else:
+        raise ConfigError("output file", f"unknown extension {suffix!r}", ".fis, .fll")
+    _atomic_write(path, text)
+    return path
+
+
+# ----------------------------------------------------------------- MATLAB .fis
+def to_fis_text(fis: FIS) -> str:
+    """The MATLAB ``.fis`` text of ``fis``."""
+    out = [
+        "[System]",
+        f"Name='{fis.name}'",
+        "Type='mamdani'",
+        "Version=2.0",
+        f"NumInputs={len(fis.inputs)}",
+        f"NumOutputs={len(fis.outputs)}",
+        f"NumRules={len(fis.rules)}",
+        f"AndMethod='{fis.and_method}'",
+        f"OrMethod='{fis.or_method}'",
+        f"ImpMethod='{fis.implication}'",
+        f"AggMethod='{fis.aggregation}'",
+        f"DefuzzMethod='{fis.defuzzifier}'",
+    ]
+    if fis.mode != "exact":
+        out.append(f"UVMSMode='{fis.mode}'")
+    if fis.n_samples != 101:
+        out.append(f"UVMSSamples={fis.n_samples}")
+    if fis.no_fire != "default":
+        out.append(f"UVMSNoFire='{fis.no_fire}'")
+    if fis.no_fire_value is not None:
+        out.append(f"UVMSNoFireValue={_num(fis.no_fire_value)}")
+    for section, variables in (("Input", fis.inputs), ("Output", fis.outputs)):
+        for i, v in enumerate(variables, 1):
+            out += ["", f"[{section}{i}]", f"Name='{v.name}'", f"Range=[{_num(v.low)} {_num(v.high)}]", f"NumMFs={len(v.terms)}"]
+            for j, t in enumerate(v.terms, 1):
+                if t.kind == "piecewise_linear":
+                    mname, params = "pwlmf", t.params
+                else:
+                    mname, order = _KIND_TO_MATLAB[t.kind]
+                    params = [0.0] * len(order)
+                    for src, dst in enumerate(order):
+                        params[src] = t.params[dst]
+                out.append(f"MF{j}='{t.name}':'{mname}',[{' '.join(_num(p) for p in params)}]")
+    out += ["", "[Rules]"]
+    for i, r in enumerate(fis.rules):
+        ant, con = fis.resolve_rule(i, r)
+        ins = [0] * len(fis.inputs)
+        for vi, ti, neg in ant:
+            ins[vi] = -(ti + 1) if neg else ti + 1
+        outs = [0] * len(fis.outputs)
+        for oi, ti in con:
+            outs[oi] = ti + 1
+        conn = 1 if r.connective == "and" else 2
+        out.append(f"{' '.join(map(str, ins))}, {' '.join(map(str, outs))} ({_num(r.weight)}) : {conn}")
+    return "\n".join(out) + "\n"
+
+
+_KV = re.compile(r"^\s*([A-Za-z][A-Za-z0-9]*)\s*=\s*(.*?)\s*$")
+_MF = re.compile(r"^MF(\d+)\s*=\s*'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]\s*$")
+_RULE = re.compile(r"^([-\d\s.]+),([-\d\s.]+)\(\s*([^)]*)\)\s*:\s*(\d+)\s*$")
+
+
+def _unquote(v: str, path: str, line: int) -> str:
+    if len(v) >= 2 and v[0] == v[-1] == "'":
+        return v[1:-1]
+    raise FileFormatError(path, line, f"expected a quoted string, got {v!r}")
+
+
+def _numbers(text: str, path: str, line: int, what: str) -> list[float]:
+    try:
+        return [float(p) for p in text.replace(",", " ").split()]
+    except ValueError:
+        raise FileFormatError(path, line, f"{what}: not a list of numbers: {text!r}") from None
+
+
+def _int(v: str, path: str, line: int, key: str) -> int:
+    try:
+        return int(v)
+    except ValueError:
+        raise FileFormatError(path, line, f"{key}: expected an integer, got {v!r}") from None
+
+
+def parse_fis(text: str, path: str = "<string>") -> FIS:
+    """Parse MATLAB ``.fis`` text (Mamdani systems)."""
+    sections: list[tuple[str, int, list[tuple[int, str]]]] = []
+    for no, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("%") or line.startswith("#"):
+            continue
+        m = re.fullmatch(r"\[(\w+)\]", line)
+        if m:
+            sections.append((m.group(1), no, []))
+            continue
+        if not sections:
+            raise FileFormatError(path, no, f"text before the first [section]: {line!r}")
+        sections[-1][2].append((no, line))
+    if not sections or sections[0][0] != "System":
+        raise FileFormatError(path, 1, "a .fis file starts with [System]")
+    system: dict[str, tuple[int, str]] = {}
+    for no, line in sections[0][2]:
+        m = _KV.match(line)
+        if not m:
+            raise FileFormatError(path, no, f"expected Key=value, got {line!r}")
+        system[m.group(1)] = (no, m.group(2))
+
+    def sys_get(key: str, default: str | None = None) -> tuple[int, str]:
+        if key in system:
+            return system[key]
+        if default is None:
+            raise FileFormatError(path, sections[0][1], f"[System] lacks {key}")
+        return sections[0][1], default
+
+    no, typ = sys_get("Type", "'mamdani'")
+    if _unquote(typ, path, no).lower() != "mamdani":
+        raise FileFormatError(path, no, f"only Mamdani systems are supported, got Type={typ}")
+    opts: dict[str, Any] = {}
+    no, v = sys_get("Name", "'fis'")
+    opts["name"] = _unquote(v, path, no)
+    for key, field in (("AndMethod", "and_method"), ("OrMethod", "or_method"), ("ImpMethod", "implication"),
+                       ("AggMethod", "aggregation"), ("DefuzzMethod", "defuzzifier"), ("UVMSMode", "mode"),
+                       ("UVMSNoFire", "no_fire")):
+        if key in system:
+            no, v = system[key]
+            opts[field] = _unquote(v, path, no)
+    if "UVMSSamples" in system:
+        no, v = system["UVMSSamples"]
+        opts["n_samples"] = _int(v, path, no, "UVMSSamples")
+    if "UVMSNoFireValue" in system:
+        no, v = system["UVMSNoFireValue"]
+        opts["no_fire_value"] = _numbers(v, path, no, "UVMSNoFireValue")[0]
+    n_in = _int(sys_get("NumInputs")[1], path, sys_get("NumInputs")[0], "NumInputs")
+    n_out = _int(sys_get("NumOutputs")[1], path, sys_get("NumOutputs")[0], "NumOutputs")
+    n_rules = _int(sys_get("NumRules", "-1")[1], path, sys_get("NumRules", "-1")[0], "NumRules")
+
+    inputs: list[Variable] = []
+    outputs: list[Variable] = []
+    rule_lines: list[tuple[int, str]] = []
+    rules_no = None
+    for name, sec_no, lines in sections[1:]:
+        m = re.fullmatch(r"(Input|Output)(\d+)", name)
+        if m:
+            target = inputs if m.group(1) == "Input" else outputs
+            if int(m.group(2)) != len(target) + 1:
+                raise FileFormatError(path, sec_no, f"[{name}] out of order (expected {m.group(1)}{len(target) + 1})")
+            target.append(_fis_variable(lines, path, sec_no))
+        elif name == "Rules":
+            rule_lines = lines
+            rules_no = sec_no
+        else:
+            raise FileFormatError(path, sec_no, f"unknown section [{name}]")
+    if len(inputs) != n_in:
+        raise FileFormatError(path, system["NumInputs"][0], f"NumInputs={n_in} but {len(inputs)} [Input] sections")
+    if len(outputs) != n_out:
+        raise FileFormatError(path, system["NumOutputs"][0], f"NumOutputs={n_out} but {len(outputs)} [Output] sections")
+    if rules_no is None:
+        raise FileFormatError(path, len(text.splitlines()), "no [Rules] section")
+    rules = []
+    for no, line in rule_lines:
+        rules.append(_fis_rule(line, no, path, inputs, outputs))
+    if n_rules >= 0 and n_rules != len(rules):
+        raise FileFormatError(path, system["NumRules"][0], f"NumRules={n_rules} but {len(rules)} rules")
+    try:
+        return FIS(inputs=tuple(inputs), outputs=tuple(outputs), rules=tuple(rules), **opts)
+    except ConfigError as exc:
+        raise FileFormatError(path, sections[0][1], str(exc)) from None
+
+
+def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Variable:
+    name = None
+    rng = None
+    num_mfs = None
+    terms: list[Term] = []
+    for no, line in lines:
+        mm = _MF.match(line)
+        if mm:
+            idx, tname, mtype, ptxt = mm.groups()
+            if int(idx) != len(terms) + 1:
+                raise FileFormatError(path, no, f"MF{idx} out of order (expected MF{len(terms) + 1})")
+            params = _numbers(ptxt, path, no, f"MF{idx}")
+            if mtype == "pwlmf":
+                kind, ours = "piecewise_linear", tuple(params)
+            elif mtype in _MATLAB_MF:
+                kind, order = _MATLAB_MF[mtype]
+                if len(params) != len(order):
+                    raise FileFormatError(path, no, f"{mtype} needs {len(order)} parameters, got {len(params)}")
+                ours_l = [0.0] * len(order)
+                for src, dst in enumerate(order):
+                    ours_l[dst] = params[src]
+                ours = tuple(ours_l)
+            else:
+                raise FileFormatError(path, no, f"unknown membership function type {mtype!r} "
+                                      f"(allowed: {', '.join(list(_MATLAB_MF) + ['pwlmf'])})")
+            try:
+                terms.append(Term(tname, kind, ours))
+            except ConfigError as exc:
+                raise FileFormatError(path, no, str(exc)) from None
+            continue
+        m = _KV.match(line)
+        if not m:
+            raise FileFormatError(path, no, f"expected Key=value or MFn='name':'type',[params], got {line!r}")
+        key, v = m.groups()
+        if key == "Name":
+            name = (no, _unquote(v, path, no))
+        elif key == "Range":
+            vals = _numbers(v.strip("[]"), path, no, "Range")
+            if len(vals) != 2:
+                raise FileFormatError(path, no, f"Range needs 2 numbers, got {len(vals)}")
+            rng = (no, vals)
+        elif key == "NumMFs":
+            num_mfs = (no, _int(v, path, no, "NumMFs"))
+        else:
+            raise FileFormatError(path, no, f"unknown key {key!r} in a variable section")
+    if name is None or rng is None:
+        raise FileFormatError(path, sec_no, "variable section needs Name and Range")
+    if num_mfs is not None and num_mfs[1] != len(terms):
+        raise FileFormatError(path, num_mfs[0], f"NumMFs={num_mfs[1]} but {len(terms)} MF lines")
+    try:
+        return Variable(name[1], rng[1][0], rng[1][1], tuple(terms))
+    except ConfigError as exc:
+        raise FileFormatError(path, rng[0], str(exc)) from None
+
+
+def _fis_rule(line: str, no: int, path: str, inputs: list[Variable], outputs: list[Variable]) -> Rule:
+    m = _RULE.match(line)
+    if not m:
+        raise FileFormatError(path, no, f"expected 'in1 in2 ..., out1 ... (weight) : 1|2', got {line!r}")
+    ins = _numbers(m.group(1), path, no, "rule inputs")
+    outs = _numbers(m.group(2), path, no, "rule outputs")
+    weight = _numbers(m.group(3), path, no, "rule weight")
+    conn = int(m.group(4))
+    if len(ins) != len(inputs):
+        raise FileFormatError(path, no, f"rule has {len(ins)} input entries, the system has {len(inputs)} inputs")
+    if len(outs) != len(outputs):
+        raise FileFormatError(path, no, f"rule has {len(outs)} output entries, the system has {len(outputs)} outputs")
+    if conn not in (1, 2):
+        raise FileFormatError(path, no, f"connective must be 1 (and) or 2 (or), got {conn}")
+    if len(weight) != 1:
+        raise FileFormatError(path, no, "rule weight must be one number")
+    ant = []
+    for v, idx in zip(inputs, ins):
+        k = int(idx)
+        if k != idx or abs(k) > len(v.terms):
+            raise FileFormatError(path, no, f"input {v.name!r} has no MF {idx:g} (allowed: -{len(v.terms)}..{len(v.terms)})")
+        if k:
+            ant.append((v.name, v.terms[abs(k) - 1].name, k < 0))
+    con = []
+    for v, idx in zip(outputs, outs):
+        k = int(idx)
+        if k != idx or k < 0 or k > len(v.terms):
+            raise FileFormatError(path, no, f"output {v.name!r} has no MF {idx:g} (allowed: 0..{len(v.terms)})")
+        if k:
+            con.append((v.name, v.terms[k - 1].name))
+    try:
+        return Rule(tuple(ant), tuple(con), "and" if conn == 1 else "or", weight[0])
+    except ConfigError as exc:
+        raise FileFormatError(path, no, str(exc)) from None
+
+
+# ----------------------------------------------------------------- fuzzylite .fll
+def to_fll_text(fis: FIS) -> str:
+    """The fuzzylite FLL text of ``fis``."""
+    inv = {v: k for k, v in _FLL_TNORM.items()}
+    sinv = {v: k for k, v in _FLL_SNORM.items()}
+    dinv = {v: k for k, v in _FLL_DEFUZZ.items()}
+    out = [f"Engine: {fis.name}"]
+    extra = {k: getattr(fis, k) for k in _FIS_DEFAULTS if getattr(fis, k) != _FIS_DEFAULTS[k]}
+    if extra:
+        out.append("# uvms: " + " ".join(f"{k}={v if not isinstance(v, float) else _num(v)}" for k, v in extra.items()))
+
+    def terms(v: Variable) -> list[str]:
+        return [f"  term: {t.name} {_KIND_TO_FLL[t.kind]} {' '.join(_num(p) for p in t.params)}" for t in v.terms]
+
+    for v in fis.inputs:
+        out += [f"InputVariable: {v.name}", "  enabled: true", f"  range: {_num(v.low)} {_num(v.high)}",
+                "  lock-range: false"] + terms(v)
+    for v in fis.outputs:
+        if fis.no_fire == "raise":
+            default = "nan"
+        else:
+            default = _num(0.5 * (v.low + v.high) if fis.no_fire_value is None else fis.no_fire_value)
+        out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {_num(v.low)} {_num(v.high)}",
+                "  lock-range: false", f"  aggregation: {sinv[fis.aggregation]}",
+                f"  defuzzifier: {dinv[fis.defuzzifier]} {fis.n_samples}", f"  default: {default}",
+                f"  lock-previous: {'true' if fis.no_fire == 'hold' else 'false'}"] + terms(v)
+    out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {inv[fis.and_method]}",
+            f"  disjunction: {sinv[fis.or_method]}", f"  implication: {inv[fis.implication]}",
+            "  activation: General"]
+    out += [f"  rule: {r.text()}" for r in fis.rules]
+    return "\n".join(out) + "\n"
+
+
+_RULE_LIT = re.compile(r"^(\w+)\s+is\s+(not\s+)?(\w+)$")
+
+
+def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], outs: dict[str, Variable]) -> Rule:
+    t = text.strip()
+    weight = 1.0
+    m = re.match(r"^(.*)\swith\s+(\S+)$", t)
+    if m:
+        t = m.group(1).strip()
+        try:
+            weight = float(m.group(2))
+        except ValueError:
+            raise FileFormatError(path, no, f"rule weight {m.group(2)!r} is not a number") from None
+    m = re.match(r"^if\s+(.*?)\s+then\s+(.*)$", t)
+    if not m:
+        raise FileFormatError(path, no, f"expected 'if ... then ...', got {text!r}")
+    lhs, rhs = m.groups()
+    if "(" in lhs or ")" in lhs:
+        raise FileFormatError(path, no, "parenthesised rule antecedents are not supported")
+    words = re.split(r"\s+(and|or)\s+", lhs)
+    lits, conns = words[0::2], set(words[1::2])
+    if len(conns) > 1:
+        raise FileFormatError(path, no, "a rule mixing 'and' and 'or' is not supported (one connective per rule)")
+    ant = []
+    for lit in lits:
+        mm = _RULE_LIT.match(lit.strip())
+        if not mm:
+            raise FileFormatError(path, no, f"cannot read {lit!r} (expected 'variable is [not] term'; hedges are unsupported)")
+        var, neg, term = mm.groups()
+        if var not in ins:
+            raise FileFormatError(path, no, f"rule names unknown input variable {var!r} (allowed: {', '.join(ins)})")
+        if term not in [x.name for x in ins[var].terms]:
+            raise FileFormatError(path, no, f"input {var!r} has no term {term!r} (allowed: {', '.join(x.name for x in ins[var].terms)})")
+        ant.append((var, term, bool(neg)))
+    con = []
+    for part in re.split(r"\s+and\s+", rhs):
+        mm = _RULE_LIT.match(part.strip())
+        if not mm or mm.group(2):
+            raise FileFormatError(path, no, f"cannot read consequent {part!r} (expected 'variable is term')")
+        var, _, term = mm.groups()
+        if var not in outs:
+            raise FileFormatError(path, no, f"rule names unknown output variable {var!r} (allowed: {', '.join(outs)})")
+        if term not in [x.name for x in outs[var].terms]:
+            raise FileFormatError(path, no, f"output {var!r} has no term {term!r} (allowed: {', '.join(x.name for x in outs[var].terms)})")
+        con.append((var, term))
+    try:
+        return Rule(tuple(ant), tuple(con), conns.pop() if conns else "and", weight)
+    except ConfigError as exc:
+        raise FileFormatError(path, no, str(exc)) from None
+
+
+def parse_fll(text: str, path: str = "<string>") -> FIS:
+    """Parse fuzzylite FLL text (Mamdani rule blocks, the terms of :data:`_FLL_TERM`)."""
+    opts: dict[str, Any] = {}
+    block: dict[str, Any] | None = None
+    inputs: list[dict[str, Any]] = []
+    outputs: list[dict[str, Any]] = []
+    blocks: list[dict[str, Any]] = []
+    rule_lines: list[tuple[int, str]] = []
+    current: dict[str, Any] | None = None
+    last_line = 1
+    for no, raw in enumerate(text.splitlines(), 1):
+        last_line = no
+        line = raw.strip()
+        if line.startswith("# uvms:"):
+            for item in line[len("# uvms:"):].split():
+                k, _, v = item.partition("=")
+                if k == "n_samples":
+                    opts[k] = _int(v, path, no, k)
+                elif k == "no_fire_value":
+                    opts[k] = _numbers(v, path, no, k)[0]
+                elif k in ("mode", "no_fire"):
+                    opts[k] = v
+                else:
+                    raise FileFormatError(path, no, f"unknown uvms option {k!r}")
+            continue
+        if not line or line.startswith("#"):
+            continue
+        key, sep, value = line.partition(":")
+        if not sep:
+            raise FileFormatError(path, no, f"expected 'key: value', got {line!r}")
+        key = key.strip()
+        value = value.strip()
+        if key == "Engine":
+            opts["name"] = value or "fis"
+            current = None
+        elif key in ("InputVariable", "OutputVariable"):
+            if not re.fullmatch(r"\w+", value):
+                raise FileFormatError(path, no, f"bad variable name {value!r}")
+            current = {"name": value, "line": no, "terms": [], "kind": key}
+            (inputs if key == "InputVariable" else outputs).append(current)
+        elif key == "RuleBlock":
+            current = {"line": no, "kind": key}
+            blocks.append(current)
+            block = current
+        elif current is None:
+            if key == "description":
+                continue
+            raise FileFormatError(path, no, f"{key!r} outside a variable or rule block")
+        elif key in ("enabled", "lock-range", "description", "activation"):
+            if key == "enabled" and value != "true":
+                raise FileFormatError(path, no, "disabled variables or rule blocks are not supported")
+        elif key == "range" and current["kind"] != "RuleBlock":
+            vals = _numbers(value, path, no, "range")
+            if len(vals) != 2:
+                raise FileFormatError(path, no, f"range needs 2 numbers, got {len(vals)}")
+            current["range"] = (no, vals)
+        elif key == "term" and current["kind"] != "RuleBlock":
+            parts = value.split()
+            if len(parts) < 2:
+                raise FileFormatError(path, no, f"expected 'term: name Type params...', got {value!r}")
+            tname, ttype = parts[0], parts[1]
+            if ttype not in _FLL_TERM:
+                raise FileFormatError(path, no, f"unknown term type {ttype!r} (allowed: {', '.join(_FLL_TERM)})")
+            params = _numbers(" ".join(parts[2:]), path, no, f"term {tname}")
+            try:
+                current["terms"].append(Term(tname, _FLL_TERM[ttype], tuple(params)))
+            except ConfigError as exc:
+                raise FileFormatError(path, no, str(exc)) from None
+        elif current["kind"] == "OutputVariable" and key in ("aggregation", "defuzzifier", "default", "lock-previous"):
+            current[key] = (no, value)
+        elif current["kind"] == "RuleBlock" and key in ("conjunction", "disjunction", "implication"):
+            current[key] = (no, value)
+        elif current["kind"] == "RuleBlock" and key == "rule":
+            rule_lines.append((no, value))
+        else:
+            raise FileFormatError(path, no, f"unknown key {key!r} in {current['kind']}")
+    del block
+    if not inputs:
+        raise FileFormatError(path, last_line, "no InputVariable")
+    if not outputs:
+        raise FileFormatError(path, last_line, "no OutputVariable")
+
+    def variable(d: dict[str, Any]) -> Variable:
+        if "range" not in d:
+            raise FileFormatError(path, d["line"], f"variable {d['name']!r} has no range")
+        no, (lo, hi) = d["range"]
+        try:
+            return Variable(d["name"], lo, hi, tuple(d["terms"]))
+        except ConfigError as exc:
+            raise FileFormatError(path, no, str(exc)) from None
+
+    ins = {d["name"]: variable(d) for d in inputs}
+    outs = {d["name"]: variable(d) for d in outputs}
+
+    def pick(d: dict[str, Any], key: str, table: dict[str, str], field: str) -> None:
+        if key in d:
+            no, v = d[key]
+            name = v.split()[0] if v else ""
+            if name not in table:
+                raise FileFormatError(path, no, f"unsupported {key} {v!r} (allowed: {', '.join(table)})")
+            if field in opts and opts[field] != table[name]:
+                raise FileFormatError(path, no, f"{key} differs between blocks or variables")
+            opts[field] = table[name]
+
+    for d in blocks:
+        pick(d, "conjunction", _FLL_TNORM, "and_method")
+        pick(d, "disjunction", _FLL_SNORM, "or_method")
+        pick(d, "implication", _FLL_TNORM, "implication")
+    policy = None
+    for d in outputs:
+        pick(d, "aggregation", _FLL_SNORM, "aggregation")
+        pick(d, "defuzzifier", _FLL_DEFUZZ, "defuzzifier")
+        if "defuzzifier" in d and "n_samples" not in opts:
+            no, v = d["defuzzifier"]
+            parts = v.split()
+            if len(parts) > 1:
+                opts["n_samples"] = _int(parts[1], path, no, "defuzzifier resolution")
+        if "default" in d:
+            no, v = d["default"]
+            val = _numbers(v, path, no, "default")
+            lock = d.get("lock-previous", (no, "false"))[1] == "true"
+            pol = "hold" if lock else ("raise" if math.isnan(val[0]) else "default")
+            if "no_fire" not in opts:
+                if policy is not None and policy != pol:
+                    raise FileFormatError(path, no, "outputs differ in their no-fire policy")
+                policy = pol
+                mid = 0.5 * (outs[d["name"]].low + outs[d["name"]].high)
+                if not math.isnan(val[0]) and val[0] != mid:
+                    opts.setdefault("no_fire_value", val[0])
+    if policy is not None and "no_fire" not in opts:
+        opts["no_fire"] = policy
+    rules = [_parse_rule_text(t, no, path, ins, outs) for no, t in rule_lines]
+    if not rules:
+        raise FileFormatError(path, last_line, "no rules")
+    try:
+        return FIS(inputs=tuple(ins.values()), outputs=tuple(outs.values()), rules=tuple(rules), **opts)
+    except ConfigError as exc:
+        raise FileFormatError(path, 1, str(exc)) from None
