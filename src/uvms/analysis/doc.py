@@ -50,6 +50,8 @@ class Document:
     ----------
     title : str
         The document's title (first heading, HTML ``<title>``).
+    blocks : list of (str, object), optional
+        Initial blocks ``(kind, data)``; normally built with the methods below.
     """
 
     title: str

@@ -50,7 +50,15 @@ COLUMN_GROUPS = (("q_", "q"), ("q_ref_", "q_ref"), ("e_", "e"), ("tau_", "tau"),
 
 
 class ResultLike(Protocol):
-    """What the writers and the figures need from a run (a ``Result`` or :class:`RunData`)."""
+    """What the writers and the figures need from a run (a ``Result`` or :class:`RunData`).
+
+    A typing protocol, never instantiated: any object with these attributes qualifies.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Not used.
+    """
 
     names: tuple[str, ...]
     t: np.ndarray
@@ -70,7 +78,7 @@ class RunData:
     """A run loaded back from its folder; duck-types the parts of ``Result`` that
     figures and reports read.
 
-    Attributes
+    Parameters
     ----------
     names : tuple of str
         Degree-of-freedom names, in column order.
@@ -156,14 +164,38 @@ def _umask() -> int:
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically and return the path."""
+    """Write ``text`` (UTF-8) to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination (its folder must exist).
+    text : str
+        Contents.
+
+    Returns
+    -------
+    Path
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically and return the path."""
+    """Write ``data`` to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination (its folder must exist).
+    data : bytes
+        Contents.
+
+    Returns
+    -------
+    Path
+    """
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
@@ -344,7 +376,19 @@ def _columns(result: ResultLike) -> tuple[list[str], np.ndarray]:
 
 
 def write_timeseries(result: ResultLike, path: str | os.PathLike[str]) -> Path:
-    """Write ``timeseries.csv`` for ``result`` atomically (see module docstring)."""
+    """Write ``timeseries.csv`` for ``result`` atomically (see module docstring).
+
+    Parameters
+    ----------
+    result : Result-like
+        Needs ``names, t, q, q_ref, tau`` and optionally ``k_fuzz``.
+    path : path-like
+        Destination file.
+
+    Returns
+    -------
+    Path
+    """
     header, table = _columns(result)
     with atomic_path(path) as tmp:
         np.savetxt(tmp, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
@@ -386,6 +430,11 @@ def write_run(result: ResultLike, out_dir: str | os.PathLike[str]) -> dict[str, 
 
 def read_timeseries(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], dict[str, np.ndarray]]:
     """Read ``timeseries.csv``.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
 
     Returns
     -------

@@ -53,7 +53,17 @@ def _ylabel(kind: str, name: str) -> str:
 
 
 def has_fuzzy(result: ResultLike) -> bool:
-    """True when the run recorded fuzzy gains (some ``k_fuzz`` value is finite)."""
+    """True when the run recorded fuzzy gains (some ``k_fuzz`` value is finite).
+
+    Parameters
+    ----------
+    result : Result-like
+        The run.
+
+    Returns
+    -------
+    bool
+    """
     k = getattr(result, "k_fuzz", None)
     return k is not None and np.size(k) > 0 and bool(np.isfinite(np.asarray(k)).any())
 
@@ -101,6 +111,15 @@ def _mark_events(ax, result: ResultLike) -> None:
 
 def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:
     """Save ``fig`` as ``stem.<fmt>`` for each format, each file atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    stem : path-like
+        Path without extension.
+    formats : sequence of str
+        File formats (``"png"``, ``"svg"``).
 
     Returns
     -------

@@ -76,12 +76,24 @@ def fmt(x: Any, digits: int = 4) -> str:
 
 
 def is_linear(name: str) -> bool:
-    """Whether a degree of freedom named ``name`` is a translation (m) or a rotation (rad)."""
+    """Whether a degree of freedom named ``name`` is a translation (m) or a rotation (rad).
+
+    Parameters
+    ----------
+    name : str
+        Degree-of-freedom name.
+    """
     return name.lower() in _LINEAR
 
 
 def status(result: ResultLike) -> str:
-    """``"ok"`` or ``"diverged at t=… s"``."""
+    """``"ok"`` or ``"diverged at t=… s"``.
+
+    Parameters
+    ----------
+    result : Result-like
+        The run.
+    """
     if getattr(result, "diverged", False):
         at = getattr(result, "diverged_at", None)
         return f"diverged at t={at:.4g} s" if at is not None else "diverged"
@@ -89,7 +101,17 @@ def status(result: ResultLike) -> str:
 
 
 def dof_metric(result: ResultLike, dof: str, key: str) -> Any:
-    """One per-dof metric of a run (``None`` when absent)."""
+    """One per-dof metric of a run (``None`` when absent).
+
+    Parameters
+    ----------
+    result : Result-like
+        The run.
+    dof : str
+        Degree-of-freedom name.
+    key : str
+        Metric name, e.g. ``"rmse"``.
+    """
     return _get(getattr(result, "metrics", None), f"dofs.{dof}.{key}")
 
 
@@ -364,12 +386,24 @@ def _names(result: ResultLike | None) -> tuple[str, ...]:
 
 
 def threshold(dof: str) -> float:
-    """Our "acceptable precision": RMSE after the transient [m or rad] for ``dof``."""
+    """Our "acceptable precision": RMSE after the transient [m or rad] for ``dof``.
+
+    Parameters
+    ----------
+    dof : str
+        Degree-of-freedom name.
+    """
     return ACCEPTABLE_RMSE["linear" if is_linear(dof) else "angular"]
 
 
 def unit(dof: str) -> str:
-    """``"m"`` for translations, ``"rad"`` for rotations."""
+    """``"m"`` for translations, ``"rad"`` for rotations.
+
+    Parameters
+    ----------
+    dof : str
+        Degree-of-freedom name.
+    """
     return "m" if is_linear(dof) else "rad"
 
 
@@ -455,7 +489,13 @@ def _poles(kd: Any, kp: Any, n: int) -> list[tuple[float, float]] | None:
 
 def claim_smc(r: ResultLike) -> tuple[list[str], str]:
     """Fig. 9: the SMC cannot track; pitch diverges between 2 and 5 s; the joint leaves
-    its reference after 3 s.  Returns (measured phrases, verdict)."""
+    its reference after 3 s.  Returns (measured phrases, verdict).
+
+    Parameters
+    ----------
+    r : Result-like
+        The SMC run (``paper-fig9-smc``).
+    """
     ok, bad = tracks(r)
     measured = [f"Status: {status(r)}. RMSE after the {fmt(_transient(r))} s transient: "
                 f"{_rmse_phrase(r)}."]
@@ -486,7 +526,13 @@ def claim_smc(r: ResultLike) -> tuple[list[str], str]:
 
 
 def claim_tracks(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str], str]:
-    """Figs. 10/11: the proposed controller tracks every reference with acceptable precision."""
+    """Figs. 10/11: the proposed controller tracks every reference with acceptable precision.
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result-like)
+        Named runs.
+    """
     measured, parts = [], []
     for name, r in runs:
         ok, bad = tracks(r)
@@ -504,7 +550,13 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
     """Fig. 10: early fluctuations from the PID sliding surface and the fuzzy gains.
 
     Measured as the total variation per second of τ and of ``k_fuzz`` during the
-    transient against after it (median over the dofs)."""
+    transient against after it (median over the dofs).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Result-like)
+        Named runs.
+    """
     measured, parts = [], []
     for name, r in runs:
         t = np.asarray(r.t)
@@ -538,7 +590,13 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
 def claim_slower(pairs: Sequence[tuple[str, ResultLike, str, ResultLike]]) -> tuple[list[str], str]:
     """Fig. 11 vs 10: the larger L = 0.007 s converges more slowly than L = 0.001 s.
 
-    Measured by the slowest settling time over the dofs (``inf`` if one never settles)."""
+    Measured by the slowest settling time over the dofs (``inf`` if one never settles).
+
+    Parameters
+    ----------
+    pairs : sequence of (str, Result-like, str, Result-like)
+        (name, run at the smaller L, name, run at the larger L).
+    """
     measured, parts = [], []
     for n1, r1, n7, r7 in pairs:
         s1, s7 = _settle(r1), _settle(r7)

@@ -213,7 +213,13 @@ def _write_outputs(result: Any, folder: Path, label: str, plots: bool) -> list[P
 
 # --------------------------------------------------------------------------- commands
 def cmd_run(args: argparse.Namespace) -> int:
-    """``uvms run``: one scenario to files."""
+    """``uvms run``: one scenario to files.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+    """
     from uvms.analysis.io import prepare_out_dir
     from uvms.analysis.report import summary
 
@@ -248,7 +254,13 @@ def _load_compare_arg(arg: str, overrides: Sequence[str], progress: bool) -> tup
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """``uvms compare``: side-by-side metrics and overlay figures."""
+    """``uvms compare``: side-by-side metrics and overlay figures.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+    """
     from uvms.analysis.io import prepare_out_dir, write_text_atomic
     from uvms.analysis.report import metrics_table
 
@@ -297,7 +309,13 @@ def _unique(labels: list[str], args: Sequence[str]) -> list[str]:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    """``uvms reproduce``: every paper study, literal and calibrated, and the report."""
+    """``uvms reproduce``: every paper study, literal and calibrated, and the report.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+    """
     from uvms.analysis.io import prepare_out_dir
     from uvms.analysis.plots import plot_compare
     from uvms.analysis.reproduce import build_report
