@@ -1,0 +1,98 @@
+"""Kernels as first-class arguments of jitted code, and caching across processes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+
+from uvms.model import paper_4dof
+
+CALLER = '''
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def euler_run(fd, q, qd, tau, p, dt, steps, m_index, m_amp):
+    """Semi-implicit Euler with a time-varying parameter, no allocation per step."""
+    n = q.shape[0]
+    acc = np.empty(n)
+    pp = p.copy()
+    for k in range(steps):
+        pp[m_index] = p[m_index] + m_amp * np.cos(k * dt)
+        fd(q, qd, tau, pp, acc)
+        for i in range(n):
+            qd[i] += dt * acc[i]
+            q[i] += dt * qd[i]
+    return q
+'''
+
+SCRIPT = '''
+import json, sys
+sys.path.insert(0, {folder!r})
+import numpy as np
+from uvms.model import paper_4dof
+import caller_mod
+m = paper_4dof(m_v=4100.0)
+q, qd = np.zeros(4), np.zeros(4)
+caller_mod.euler_run(m.kernels.forward_dynamics, q, qd, np.ones(4), m.p, 1e-3, 500,
+                     m.param_index("m_l"), 5.0)
+st = caller_mod.euler_run.stats
+print(json.dumps({{"q": q.tolist(), "hits": sum(st.cache_hits.values()),
+                  "misses": sum(st.cache_misses.values()),
+                  "model_from_cache": m.structure.from_cache,
+                  "sympy_imported": "sympy" in sys.modules}}))
+'''
+
+
+def _run(folder):
+    out = subprocess.run([sys.executable, "-c", SCRIPT.format(folder=str(folder))],
+                         capture_output=True, text=True, env=dict(os.environ), check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_kernel_passed_to_jitted_loop_is_cached_across_processes(tmp_path):
+    (tmp_path / "caller_mod.py").write_text(textwrap.dedent(CALLER))
+    paper_4dof(m_v=4100.0)  # make sure the model's module exists in the cache
+    first = _run(tmp_path)
+    second = _run(tmp_path)
+    assert second["model_from_cache"] and not second["sympy_imported"]
+    assert second["hits"] == 1 and second["misses"] == 0
+    assert first["q"] == second["q"]
+
+    # same result as the numpy-facing API stepping the same scheme in Python
+    m = paper_4dof(m_v=4100.0)
+    q, qd = np.zeros(4), np.zeros(4)
+    i = m.param_index("m_l")
+    for k in range(500):
+        mk = m.with_params(m_l=float(m.p[i] + 5.0 * np.cos(k * 1e-3)))
+        acc = mk.forward_dynamics(q, qd, np.ones(4))
+        qd = qd + 1e-3 * acc
+        q = q + 1e-3 * qd
+    np.testing.assert_allclose(second["q"], q, rtol=1e-9, atol=1e-12)
+
+
+def test_kernels_write_into_given_arrays():
+    m = paper_4dof()
+    k = m.kernels
+    q = np.array([0.1, -0.2, 0.3, 0.4])
+    qd = np.array([0.5, 0.1, -0.3, 0.2])
+    out_n, out_nn = np.full(4, np.nan), np.full((4, 4), np.nan)
+    k.mass_matrix(q, m.p, out_nn)
+    np.testing.assert_array_equal(out_nn, m.mass_matrix(q))
+    for name, args, ref in (
+        ("coriolis", (q, qd), m.coriolis(q, qd)),
+        ("drag", (q, qd), m.drag(q, qd)),
+        ("restoring", (q,), m.restoring(q)),
+        ("forward_dynamics", (q, qd, np.zeros(4)), m.forward_dynamics(q, qd, np.zeros(4))),
+    ):
+        out_n[:] = np.nan
+        getattr(k, name)(*args, m.p, out_n)
+        np.testing.assert_array_equal(out_n, ref)
+    assert k.kinetic_energy(q, qd, m.p) == m.kinetic_energy(q, qd)
+    assert k.potential_energy(q, m.p) == m.potential_energy(q)
