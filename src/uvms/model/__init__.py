@@ -6,8 +6,9 @@ model of any spherical vehicle + DH manipulator described by a
 ``UVMSDescription``.  See ``docs/model.md`` for the conventions.
 """
 
-from uvms.model.factory import build_model
+from uvms.model.analysis import mass_matrix_bounds, model_by_name, tdc_condition
 from uvms.model.description import DHLink, Mount, UVMSDescription, Vehicle
+from uvms.model.factory import build_model
 from uvms.model.model import Model, ModelKernels
 from uvms.model.paper4 import Paper4DOFParams, paper_4dof
 from uvms.model.paper8 import Paper8DOFParams, paper_8dof
@@ -23,8 +24,11 @@ __all__ = [
     "UVMSDescription",
     "Vehicle",
     "build_model",
+    "mass_matrix_bounds",
+    "model_by_name",
     "paper_4dof",
     "paper_8dof",
+    "tdc_condition",
 ]
 
 
