@@ -128,3 +128,26 @@ def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatc
     assert "### C1 (Fig. 9)" in md and "**Verdict:** reproduced." in md  # Fig. 9-like SMC
     assert all(s.startswith("data:") for s in re.findall(r'src="([^"]*)"', page))
     assert page.count("<img") == 3 + 4 + 4 + 2  # run panels (SMC has no k_fuzz) + 2 overlays
+
+
+def test_progress_callback_drives_the_bar(monkeypatch):
+    """``simulate`` hands uvms.run a progress(done, total) callback; the bar counts
+    simulated seconds."""
+    import uvms.sim
+
+    seen = {}
+
+    def run(scenario, overrides=None, *, progress=None):
+        for k in (0, 250, 1000):
+            progress(k, 1000)
+        seen["bar"] = progress
+        return "result"
+
+    monkeypatch.setattr(uvms.sim, "run", run)
+    monkeypatch.setattr(cli_run, "resolve", lambda s, o: {"duration": 4.0})
+    assert cli_run.simulate("paper-fig10", [], progress=True) == "result"
+    assert seen["bar"].done == pytest.approx(4.0)
+    bar = cli_run._Progress("x", 2.0, enabled=True)
+    bar(0.5)  # a bare fraction is accepted too
+    assert bar.done == pytest.approx(1.0)
+    bar.close()

@@ -133,3 +133,17 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     assert "<link" not in page and "http://" not in page and "https://" not in page
     # markdown links the PNGs relative to the report
     assert "](paper-fig10/tracking.png)" in md
+
+
+def test_markdown_subset_to_html():
+    from uvms.analysis.doc import markdown_to_html
+
+    text = ("# Title\n\nSome `code` and **bold**\ncontinued.\n\n| a | b |\n|---|---|\n| 1 | x \\| y |\n\n"
+            "```\nx < 1\n```\n\n* one\n  more\n* two\n")
+    page = markdown_to_html(text, shift=2)
+    assert page.splitlines()[0] == "<h3>Title</h3>"
+    assert "<p>Some <code>code</code> and <strong>bold</strong> continued.</p>" in page
+    assert ("<table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td>1</td>"
+            "<td>x | y</td></tr></tbody></table>") in page
+    assert "<pre><code>x &lt; 1</code></pre>" in page
+    assert "<ul><li>one more</li><li>two</li></ul>" in page

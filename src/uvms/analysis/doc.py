@@ -38,6 +38,96 @@ def _inline_html(text: str) -> str:
     return _BOLD.sub(lambda m: f"<strong>{m.group(1)}</strong>", out)
 
 
+_HEADING = re.compile(r"^(#{1,6})\s+(.*)$")
+
+
+def _shift_heading(line: str, shift: int) -> str:
+    m = _HEADING.match(line)
+    if not m or not shift:
+        return line
+    return "#" * min(6, len(m.group(1)) + shift) + " " + m.group(2)
+
+
+def _split_row(line: str) -> list[str]:
+    body = line.strip()
+    body = body[1:] if body.startswith("|") else body
+    body = body[:-1] if body.endswith("|") and not body.endswith("\\|") else body
+    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", body)]
+
+
+def markdown_to_html(text: str, shift: int = 0) -> str:
+    """Convert the small Markdown subset described in :meth:`Document.markdown` to HTML.
+
+    Parameters
+    ----------
+    text : str
+        Markdown source.
+    shift : int
+        Levels added to every heading.
+
+    Returns
+    -------
+    str
+    """
+    out: list[str] = []
+    lines = text.splitlines()
+    i = 0
+    para: list[str] = []
+
+    def flush() -> None:
+        if para:
+            out.append(f"<p>{_inline_html(' '.join(para))}</p>")
+            para.clear()
+
+    while i < len(lines):
+        line = lines[i]
+        stripped = line.strip()
+        if stripped.startswith("```"):
+            flush()
+            j = i + 1
+            while j < len(lines) and not lines[j].strip().startswith("```"):
+                j += 1
+            out.append("<pre><code>" + html.escape("\n".join(lines[i + 1:j])) + "</code></pre>")
+            i = j + 1
+            continue
+        m = _HEADING.match(stripped)
+        if m:
+            flush()
+            level = min(6, len(m.group(1)) + shift)
+            out.append(f"<h{level}>{_inline_html(m.group(2))}</h{level}>")
+        elif stripped.startswith("|"):
+            flush()
+            rows = []
+            while i < len(lines) and lines[i].strip().startswith("|"):
+                rows.append(_split_row(lines[i]))
+                i += 1
+            body = [r for r in rows[1:] if not all(set(c) <= set("-: ") for c in r)]
+            out.append("<table><thead><tr>" + "".join(f"<th>{_inline_html(c)}</th>" for c in rows[0])
+                       + "</tr></thead><tbody>"
+                       + "".join("<tr>" + "".join(f"<td>{_inline_html(c)}</td>" for c in r) + "</tr>"
+                                 for r in body) + "</tbody></table>")
+            continue
+        elif re.match(r"^([-*]|\d+\.)\s+", stripped):
+            flush()
+            items: list[str] = []
+            while i < len(lines) and lines[i].strip():
+                cur = lines[i].strip()
+                if re.match(r"^([-*]|\d+\.)\s+", cur):
+                    items.append(re.sub(r"^([-*]|\d+\.)\s+", "", cur))
+                else:  # continuation of the previous item
+                    items[-1] += " " + cur
+                i += 1
+            out.append("<ul>" + "".join(f"<li>{_inline_html(it)}</li>" for it in items) + "</ul>")
+            continue
+        elif not stripped:
+            flush()
+        else:
+            para.append(stripped)
+        i += 1
+    flush()
+    return "\n".join(out)
+
+
 def _md_cell(text: object) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
@@ -74,6 +164,22 @@ class Document:
         """Append a table (cells are converted with ``str``)."""
         self.blocks.append(("table", (list(header), [list(r) for r in rows])))
 
+    def markdown(self, text: str, shift: int = 0) -> None:
+        """Append Markdown text as is (headings moved ``shift`` levels down).
+
+        The HTML renderer understands the subset used in this project's docs: ATX
+        headings, paragraphs, ``-``/``*`` bullet lists, pipe tables, fenced code blocks
+        and inline ``**bold**``/```code```.
+
+        Parameters
+        ----------
+        text : str
+            Markdown source.
+        shift : int
+            Levels added to every heading, so a document's ``#`` nests under a section.
+        """
+        self.blocks.append(("markdown", (text, shift)))
+
     def figure(self, path: str | os.PathLike[str], caption: str) -> None:
         """Append a PNG figure read from ``path`` when rendering."""
         self.blocks.append(("figure", (Path(path), caption)))
@@ -106,6 +212,9 @@ class Document:
                 out.append("|" + "|".join("---" for _ in header) + "|")
                 out += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
                 out.append("")
+            elif kind == "markdown":
+                text, shift = data
+                out += [_shift_heading(line, shift) for line in text.splitlines()] + [""]
             elif kind == "figure":
                 path, caption = data
                 rel = os.path.relpath(path, base).replace(os.sep, "/")
@@ -139,6 +248,8 @@ class Document:
                     out.append("<tr>" + "".join(f"<td>{_inline_html(str(c))}</td>" for c in r)
                                + "</tr>")
                 out.append("</tbody></table>")
+            elif kind == "markdown":
+                out.append(markdown_to_html(*data))
             elif kind == "figure":
                 path, caption = data
                 b64 = base64.b64encode(Path(path).read_bytes()).decode("ascii")

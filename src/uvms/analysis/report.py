@@ -452,19 +452,6 @@ def _error(result: ResultLike, dof: str) -> np.ndarray:
     return np.asarray(result.q_ref)[:, i] - np.asarray(result.q)[:, i]
 
 
-def _settle(result: ResultLike) -> float:
-    """Slowest settling time over the dofs; ``inf`` when a dof never settles or it diverged."""
-    if getattr(result, "diverged", False):
-        return math.inf
-    worst = 0.0
-    for dof in result.names:
-        value = dof_metric(result, dof, "settling_time")
-        if value is None or not math.isfinite(float(value)):
-            return math.inf
-        worst = max(worst, float(value))
-    return worst
-
-
 def _verdict(parts: Sequence[bool]) -> str:
     if parts and all(parts):
         return "reproduced"
@@ -581,36 +568,56 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
             measured.append(f"`{name}`: no finite τ or k_fuzz to compare.")
             continue
         parts.append(all(v > 1.0 for v in ratios.values()))
-        measured.append(f"`{name}`: variation per second during the first {fmt(t0)} s over "
-                        "after it (median over dofs): "
-                        + ", ".join(f"{k} {fmt(v, 3)}×" for k, v in ratios.items()) + ".")
+        text = (f"`{name}`: variation per second during the first {fmt(t0)} s over after it "
+                "(median over dofs): " + ", ".join(f"{k} {fmt(v, 3)}×" for k, v in ratios.items()))
+        k = np.asarray(r.k_fuzz)
+        early_k = k[(t < t0)]
+        late_k = k[(t >= t0)]
+        if np.isfinite(early_k).any() and np.isfinite(late_k).any():
+            text += (f"; k_fuzz spans [{fmt(np.nanmin(early_k), 3)}, {fmt(np.nanmax(early_k), 3)}]"
+                     f" during the transient and [{fmt(np.nanmin(late_k), 3)}, "
+                     f"{fmt(np.nanmax(late_k), 3)}] after it")
+        measured.append(text + ".")
     return measured, _verdict(parts) if parts else "not measured"
 
 
 def claim_slower(pairs: Sequence[tuple[str, ResultLike, str, ResultLike]]) -> tuple[list[str], str]:
     """Fig. 11 vs 10: the larger L = 0.007 s converges more slowly than L = 0.001 s.
 
-    Measured by the slowest settling time over the dofs (``inf`` if one never settles).
+    Compared per degree of freedom by the settling time (``metrics``; a dof that never
+    settles counts as infinitely slow).  A pair supports the claim on the dofs that settle
+    later at the larger L.
 
     Parameters
     ----------
     pairs : sequence of (str, Result-like, str, Result-like)
         (name, run at the smaller L, name, run at the larger L).
+
+    Returns
+    -------
+    measured : list of str
+    verdict : str
     """
     measured, parts = [], []
     for n1, r1, n7, r7 in pairs:
-        s1, s7 = _settle(r1), _settle(r7)
-        slower = s7 > s1 or (math.isinf(s7) and not math.isinf(s1))
-        if math.isinf(s1) and math.isinf(s7):
-            measured.append(f"`{n1}` vs `{n7}`: neither settles on every dof "
-                            f"({status(r1)} / {status(r7)}), so no speed comparison.")
+        if getattr(r1, "diverged", False) or getattr(r7, "diverged", False):
+            measured.append(f"`{n1}` vs `{n7}`: {status(r1)} / {status(r7)}, so no speed "
+                            "comparison.")
             continue
-        parts.append(slower)
-        rm1 = [dof_metric(r1, d, "rmse") for d in r1.names]
-        rm7 = [dof_metric(r7, d, "rmse") for d in r7.names]
-        measured.append(f"`{n1}` (L = {fmt(_get(r1.scenario, 'controller.L'))} s) settles in "
-                        f"{fmt(s1, 3)} s, `{n7}` (L = {fmt(_get(r7.scenario, 'controller.L'))} s) "
-                        f"in {fmt(s7, 3)} s (slowest dof); RMSE over the whole run "
-                        f"{', '.join(fmt(v, 3) for v in rm1)} vs {', '.join(fmt(v, 3) for v in rm7)}"
-                        f" — slower at the larger L: {'yes' if slower else 'no'}.")
+        slower, cells = [], []
+        for dof in r1.names:
+            a, b = (dof_metric(r, dof, "settling_time") for r in (r1, r7))
+            a = math.inf if a is None or not math.isfinite(float(a)) else float(a)
+            b = math.inf if b is None or not math.isfinite(float(b)) else float(b)
+            if math.isinf(a) and math.isinf(b):
+                cells.append(f"{dof} never settles in either")
+                continue
+            slower.append(b > a)
+            cells.append(f"{dof} {fmt(a, 3)} → {fmt(b, 3)} s")
+        parts += slower
+        which = [d for d, sl in zip(r1.names, slower) if sl]
+        measured.append(f"`{n1}` (L = {fmt(_get(r1.scenario, 'controller.L'))} s) → `{n7}` "
+                        f"(L = {fmt(_get(r7.scenario, 'controller.L'))} s), settling time: "
+                        + ", ".join(cells) + " — slower at the larger L on "
+                        + (", ".join(which) if which else "no coordinate") + ".")
     return measured, _verdict(parts) if parts else "not measured"

@@ -327,13 +327,8 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
 
     notes = _calibration_notes()
     if notes is not None:
-        doc.heading("Calibration notes (docs/calibration.md)")
-        for chunk in notes.read_text(encoding="utf-8").split("\n\n"):
-            chunk = chunk.strip()
-            if chunk and not chunk.startswith("#"):
-                doc.para(chunk.replace("\n", " "))
-            elif chunk.startswith("#"):
-                doc.heading(chunk.lstrip("#").strip(), 3)
+        doc.heading("Calibration notes (docs/calibration.md, written with the calibrated set)")
+        doc.markdown(notes.read_text(encoding="utf-8"), shift=2)
 
     doc.heading("Figures")
     for name, stems in figures.items():

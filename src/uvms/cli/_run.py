@@ -124,6 +124,7 @@ class _Progress:
 
     def __init__(self, label: str, duration: float, enabled: bool) -> None:
         self.bar = None
+        self.done = 0.0  # simulated seconds reported so far
         self.duration = float(duration or 0.0)
         if enabled and self.duration > 0:
             from tqdm import tqdm
@@ -135,14 +136,17 @@ class _Progress:
                                        "[{elapsed}<{remaining}]")
 
     def __call__(self, *args: float) -> None:
-        if self.bar is None or not args:
+        if not args:
             return
         # The simulator reports ``progress(done, total)`` in control samples.
         if len(args) >= 2 and float(args[1]) > 0:
             done = float(args[0]) / float(args[1]) * self.duration
         else:
             done = float(args[0]) * self.duration  # a fraction
-        self.bar.update(max(0.0, min(done, self.duration) - self.bar.n))
+        done = min(max(done, 0.0), self.duration)
+        if self.bar is not None:
+            self.bar.update(max(0.0, done - self.done))
+        self.done = max(self.done, done)
 
     def close(self) -> None:
         if self.bar is not None:
