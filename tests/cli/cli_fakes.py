@@ -5,7 +5,7 @@ without the simulator.  The metrics are computed here independently of uvms.anal
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -133,6 +133,25 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     assert "<link" not in page and "http://" not in page and "https://" not in page
     # markdown links the PNGs relative to the report
     assert "](paper-fig10/tracking.png)" in md
+    # the page's block elements are balanced
+    from html.parser import HTMLParser
+
+    class Balance(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.stack = []
+
+        def handle_starttag(self, tag, attrs):
+            if tag in ("table", "tr", "td", "th", "ul", "li", "figure", "p", "h2", "h3", "pre"):
+                self.stack.append(tag)
+
+        def handle_endtag(self, tag):
+            if tag in ("table", "tr", "td", "th", "ul", "li", "figure", "p", "h2", "h3", "pre"):
+                assert self.stack and self.stack.pop() == tag, tag
+
+    checker = Balance()
+    checker.feed(page)
+    assert checker.stack == []
 
 
 def test_markdown_subset_to_html():
