@@ -42,7 +42,7 @@ def test_proposed_law_with_zero_gains_is_conventional_tdc():
 
 
 def test_proposed_sliding_terms_eq31():
-    """First sample (no history): τ = M̄ u + N1 g sat(s/φ) + N2 g s with s = ė + λe + λ²/2 L e."""
+    """First sample: τ = M̄ u + N1 g sat(s/φ) + N2 g s, s = ė + λe + λ²/2 L e (no history)."""
     c = TDCTSMPID.from_config({"L": 0.01, "M_bar": [2.0], "k_D": 3.0, "k_P": 4.0,
                                "lambda1": 5.0, "phi": 0.1, "N1": 7.0, "N2": 11.0}, 1)
     e, ed, qddr = 0.2, -0.1, 0.5
@@ -133,6 +133,13 @@ def test_tde_time_constant_formula():
     assert tde_time_constant(0.001, 1723.0, 0.1) == pytest.approx(17.23, rel=1e-3)
     assert tde_time_constant(0.001, 1.0, 1.0) == 0.0
     assert tde_time_constant(0.001, 1.0, 2.5) == float("inf")
+
+
+def test_pack_refuses_vectors_of_the_wrong_length():
+    with pytest.raises(ConfigError, match=r"^controller.k_D"):
+        TDC(L=0.001, M_bar=((1.0, 0.0), (0.0, 1.0)), k_D=(1.0,), k_P=(1.0, 1.0)).pack(2)
+    with pytest.raises(ConfigError, match=r"^controller.M_bar"):
+        TDC(L=0.001, M_bar=((1.0,),), k_D=(1.0, 1.0), k_P=(1.0, 1.0)).pack(2)
 
 
 def test_parameter_validation_names_fields():

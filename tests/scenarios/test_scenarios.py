@@ -27,6 +27,12 @@ def test_shipped_scenarios_load_and_keep_contract_keys():
             assert sc.get(key) is not None, (name, key)
 
 
+def test_resolved_scenarios_reload_to_themselves():
+    for name in SHIPPED:
+        d = load(name).to_dict()
+        assert load(d).to_dict() == d
+
+
 def test_literal_values_of_the_paper():
     d = load("paper-fig10").to_dict()
     c = d["controller"]

@@ -41,7 +41,7 @@ def test_zero_order_hold_double_integrator():
 
 
 def test_tdc_history_is_previous_samples(plant):
-    """τ_k = τ_{k−1} − M̄ (q_k − 2q_{k−1} + q_{k−2})/L² + M̄ u_k, with the start-up of READING §3."""
+    """τ_k = τ_{k−1} − M̄ (q_k − 2q_{k−1} + q_{k−2})/L² + M̄ u_k; start-up of READING §3."""
     L, mbar = 0.002, 1.5
     res = simulate(plant, tdc(L, mbar), duration=0.5, reference=constant_reference(2, 1.0))
     q, qd, tau = res.q, res.qd, res.tau
@@ -80,7 +80,7 @@ def _eq26_deviation(pl, L: float, mbar_model: bool) -> float:
 
 
 def test_tdc_with_exact_mbar_gives_eq26_error_dynamics(plant):
-    """With M̄ = M the error follows ë + k_D ė + k_P e = 0 up to a TDE residual vanishing with L.
+    """With M̄ = M the error follows ë + k_D ė + k_P e = 0 up to a residual vanishing with L.
 
     The residual comes from ``H(t) − H(t − L)`` (Eq. 27) and the one-period lag of
     Eq. 29, so it shrinks at least linearly with ``L`` (measured: by 2.4–2.7 per halving).

@@ -190,7 +190,7 @@ def compute_metrics(t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, tau: np.nda
 
 
 def flatten(metrics: dict[str, Any]) -> dict[str, float | bool | None]:
-    """Flatten ``metrics`` to ``{"<metric>_<dof>": value, "diverged": ..., "diverged_at": ...}``."""
+    """Flatten ``metrics`` to ``{"<metric>_<dof>": value, "diverged": ..., ...}``."""
     out: dict[str, float | bool | None] = {}
     for name, d in metrics["dofs"].items():
         for k, v in d.items():

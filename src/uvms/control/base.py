@@ -62,7 +62,8 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
     """
     if isinstance(value, (list, tuple, np.ndarray)):
         if len(value) != n:
-            raise ConfigError(field, f"must have {n} entries (one per coordinate), got {len(value)}",
+            raise ConfigError(field,
+                              f"must have {n} entries (one per coordinate), got {len(value)}",
                               f"a number or a list of {n} numbers")
         vals = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(value))
     else:
@@ -88,9 +89,15 @@ def check_period(field: str, value: Any) -> float:
 class Controller:
     """Base class of every discrete-time controller.
 
-    Subclasses are frozen dataclasses with a ``L`` field (control period [s]),
-    a class attribute :attr:`type_name` (registry key) and implement
-    :meth:`step_function`, :meth:`pack` and :meth:`state_size`.
+    Subclasses are frozen dataclasses with a class attribute :attr:`type_name`
+    (registry key) and implement :meth:`step_function`, :meth:`pack` and
+    :meth:`state_size`.
+
+    Parameters
+    ----------
+    L : float
+        Control period [s]; the simulator calls the update once per period and
+        holds its torque (zero-order hold).
     """
 
     type_name: ClassVar[str] = ""
@@ -131,6 +138,11 @@ class Controller:
         """Length of the controller state vector ``cs``."""
         raise NotImplementedError
 
+    @classmethod
+    def default(cls, cfg: Mapping[str, Any], key: str) -> Any:
+        """``cfg[key]`` if given, else the class default of ``key``."""
+        return cfg.get(key, cls.defaults[key])
+
     def tuner_parts(self) -> Any:
         """Return the gain tuner, or ``None`` (plain controllers have none)."""
         return None
@@ -169,7 +181,7 @@ def check_keys(cfg: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) ->
 
 
 def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...] | str:
-    """Check ``M̄`` (Eq. 22, 30): a diagonal list, a full n×n matrix, a scalar γ (Eq. 30) or ``"model"``.
+    """Check ``M̄`` (Eq. 22, 30): a diagonal list, an n×n matrix, a scalar γ or ``"model"``.
 
     Parameters
     ----------
@@ -204,9 +216,18 @@ def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...
     return tuple(tuple(float(v) for v in row) for row in mat)
 
 
-def as_array(values: Any) -> np.ndarray:
-    """Contiguous float64 copy of ``values``."""
-    return np.ascontiguousarray(values, dtype=np.float64)
+def as_array(values: Any, n: int | None = None, field: str = "controller") -> np.ndarray:
+    """Contiguous float64 copy of ``values``, checked to hold ``n`` entries if given.
+
+    Compiled updates index their parameter vectors by coordinate without bounds
+    checks, so a controller built directly (not from a scenario) with vectors of the
+    wrong length must be refused here.
+    """
+    arr = np.ascontiguousarray(values, dtype=np.float64)
+    if n is not None and arr.shape[:1] != (n,):
+        raise ConfigError(field, f"must have {n} entries (one per coordinate), "
+                          f"got {arr.shape[0] if arr.ndim else 'a scalar'}")
+    return arr
 
 
 def positive(field: str, value: Any, unit: str = "") -> float:

@@ -119,7 +119,8 @@ class SMC(Controller):
         return smc_step
 
     def pack(self, n: int) -> tuple[np.ndarray, ...]:
-        return (as_array(self.lam), as_array(self.K), as_array(self.phi))
+        return (as_array(self.lam, n, "controller.lambda"), as_array(self.K, n, "controller.K"),
+                as_array(self.phi, n, "controller.phi"))
 
     def state_size(self, n: int) -> int:
         return 1
@@ -128,11 +129,11 @@ class SMC(Controller):
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> SMC:
         check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
         return cls(
-            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
-            lam=per_dof(f"{prefix}.lambda", cfg.get("lambda", cls.defaults["lambda"]), n, positive=True),
-            K=per_dof(f"{prefix}.K", cfg.get("K", cls.defaults["K"]), n, nonnegative=True),
-            phi=per_dof(f"{prefix}.phi", cfg.get("phi", cls.defaults["phi"]), n, positive=True),
-            model=_nominal(f"{prefix}.model", cfg.get("model", cls.defaults["model"])),
+            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
+            lam=per_dof(f"{prefix}.lambda", cls.default(cfg, "lambda"), n, positive=True),
+            K=per_dof(f"{prefix}.K", cls.default(cfg, "K"), n, nonnegative=True),
+            phi=per_dof(f"{prefix}.phi", cls.default(cfg, "phi"), n, positive=True),
+            model=_nominal(f"{prefix}.model", cls.default(cfg, "model")),
         )
 
 
@@ -162,7 +163,8 @@ class PID(Controller):
         return pid_step
 
     def pack(self, n: int) -> tuple[np.ndarray, ...]:
-        return (as_array(self.K_P), as_array(self.K_I), as_array(self.K_D))
+        return (as_array(self.K_P, n, "controller.K_P"), as_array(self.K_I, n, "controller.K_I"),
+                as_array(self.K_D, n, "controller.K_D"))
 
     def state_size(self, n: int) -> int:
         return n
@@ -171,10 +173,10 @@ class PID(Controller):
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> PID:
         check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
         return cls(
-            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
-            K_P=per_dof(f"{prefix}.K_P", cfg.get("K_P", cls.defaults["K_P"]), n, nonnegative=True),
-            K_I=per_dof(f"{prefix}.K_I", cfg.get("K_I", cls.defaults["K_I"]), n, nonnegative=True),
-            K_D=per_dof(f"{prefix}.K_D", cfg.get("K_D", cls.defaults["K_D"]), n, nonnegative=True),
+            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
+            K_P=per_dof(f"{prefix}.K_P", cls.default(cfg, "K_P"), n, nonnegative=True),
+            K_I=per_dof(f"{prefix}.K_I", cls.default(cfg, "K_I"), n, nonnegative=True),
+            K_D=per_dof(f"{prefix}.K_D", cls.default(cfg, "K_D"), n, nonnegative=True),
         )
 
 
@@ -216,7 +218,7 @@ class ComputedTorque(Controller):
         return ctc_step
 
     def pack(self, n: int) -> tuple[np.ndarray, ...]:
-        return (as_array(self.k_D), as_array(self.k_P))
+        return (as_array(self.k_D, n, "controller.k_D"), as_array(self.k_P, n, "controller.k_P"))
 
     def state_size(self, n: int) -> int:
         return 1
@@ -226,8 +228,8 @@ class ComputedTorque(Controller):
                     prefix: str = "controller") -> ComputedTorque:
         check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
         return cls(
-            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
-            k_D=per_dof(f"{prefix}.k_D", cfg.get("k_D", cls.defaults["k_D"]), n, nonnegative=True),
-            k_P=per_dof(f"{prefix}.k_P", cfg.get("k_P", cls.defaults["k_P"]), n, nonnegative=True),
-            model=_nominal(f"{prefix}.model", cfg.get("model", cls.defaults["model"])),
+            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
+            k_D=per_dof(f"{prefix}.k_D", cls.default(cfg, "k_D"), n, nonnegative=True),
+            k_P=per_dof(f"{prefix}.k_P", cls.default(cfg, "k_P"), n, nonnegative=True),
+            model=_nominal(f"{prefix}.model", cls.default(cfg, "model")),
         )

@@ -30,6 +30,7 @@ import numpy as np
 
 from uvms.control.base import (Controller, as_array, check_keys, check_period, per_dof,
                                register, resolve_mbar)
+from uvms.errors import ConfigError
 
 
 @nb.njit(cache=True)
@@ -113,7 +114,10 @@ def tdc_tsm_pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 def _mbar_array(mbar: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
     if mbar == "model":
         return np.zeros((n, n)), as_array([1.0])
-    return as_array(mbar), as_array([0.0])
+    mat = as_array(mbar)
+    if mat.shape != (n, n):
+        raise ConfigError("controller.M_bar", f"must be {n} x {n}, got shape {mat.shape}")
+    return mat, as_array([0.0])
 
 
 @register
@@ -153,7 +157,8 @@ class TDC(Controller):
 
     def pack(self, n: int) -> tuple[np.ndarray, ...]:
         mb, flags = _mbar_array(self.M_bar, n)
-        return (mb, as_array(self.k_D), as_array(self.k_P), flags)
+        return (mb, as_array(self.k_D, n, "controller.k_D"),
+                as_array(self.k_P, n, "controller.k_P"), flags)
 
     def state_size(self, n: int) -> int:
         return 3 * n + 1 + n * n
@@ -161,10 +166,10 @@ class TDC(Controller):
     @classmethod
     def _common(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
         return dict(
-            L=check_period(f"{prefix}.L", cfg.get("L", cls.defaults["L"])),
-            M_bar=resolve_mbar(f"{prefix}.M_bar", cfg.get("M_bar", cls.defaults["M_bar"]), n),
-            k_D=per_dof(f"{prefix}.k_D", cfg.get("k_D", cls.defaults["k_D"]), n, nonnegative=True),
-            k_P=per_dof(f"{prefix}.k_P", cfg.get("k_P", cls.defaults["k_P"]), n, nonnegative=True),
+            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
+            M_bar=resolve_mbar(f"{prefix}.M_bar", cls.default(cfg, "M_bar"), n),
+            k_D=per_dof(f"{prefix}.k_D", cls.default(cfg, "k_D"), n, nonnegative=True),
+            k_P=per_dof(f"{prefix}.k_P", cls.default(cfg, "k_P"), n, nonnegative=True),
         )
 
     @classmethod
@@ -214,8 +219,10 @@ class TDCTSMPID(TDC):
 
     def pack(self, n: int) -> tuple[np.ndarray, ...]:
         mb, flags = _mbar_array(self.M_bar, n)
-        return (mb, as_array(self.k_D), as_array(self.k_P), as_array(self.lambda1),
-                as_array(self.phi), as_array(self.N1), as_array(self.N2), flags)
+        vec = {k: as_array(getattr(self, k), n, f"controller.{k}")
+               for k in ("k_D", "k_P", "lambda1", "phi", "N1", "N2")}
+        return (mb, vec["k_D"], vec["k_P"], vec["lambda1"], vec["phi"], vec["N1"], vec["N2"],
+                flags)
 
     def state_size(self, n: int) -> int:
         return 3 * n + 1 + n * n + n
@@ -226,10 +233,10 @@ class TDCTSMPID(TDC):
         check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
         return cls(
             **cls._common(cfg, n, prefix),
-            lambda1=per_dof(f"{prefix}.lambda1", cfg.get("lambda1", cls.defaults["lambda1"]), n, positive=True),
-            phi=per_dof(f"{prefix}.phi", cfg.get("phi", cls.defaults["phi"]), n, positive=True),
-            N1=per_dof(f"{prefix}.N1", cfg.get("N1", cls.defaults["N1"]), n, nonnegative=True),
-            N2=per_dof(f"{prefix}.N2", cfg.get("N2", cls.defaults["N2"]), n, nonnegative=True),
+            lambda1=per_dof(f"{prefix}.lambda1", cls.default(cfg, "lambda1"), n, positive=True),
+            phi=per_dof(f"{prefix}.phi", cls.default(cfg, "phi"), n, positive=True),
+            N1=per_dof(f"{prefix}.N1", cls.default(cfg, "N1"), n, nonnegative=True),
+            N2=per_dof(f"{prefix}.N2", cls.default(cfg, "N2"), n, nonnegative=True),
         )
 
 
@@ -252,7 +259,7 @@ def tde_time_constant(L: float, m_true: float, m_bar: float) -> float:
     Returns
     -------
     float
-        ``-L / ln|1 − m̄/m|`` [s] (``inf`` if ``m̄ = 0`` or ``m̄ = 2m``, ``0`` if ``m̄ = m``).
+        ``-L / ln|1 − m̄/m|`` [s]; ``inf`` if ``m̄ = 0`` or ``m̄ >= 2m``, ``0`` if ``m̄ = m``.
     """
     r = abs(1.0 - m_bar / m_true)
     if r == 0.0:

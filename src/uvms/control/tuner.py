@@ -50,7 +50,7 @@ _FIS_CACHE: dict[str, Any] = {}
 
 
 def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
-    """Return the FIS object named by ``spec`` (``"paper"`` or a .fis/.fll path), cached per process.
+    """Return the FIS named by ``spec`` (``"paper"`` or a .fis/.fll path), cached per process.
 
     Parameters
     ----------
@@ -236,7 +236,9 @@ class FuzzyGainTuner(Controller):
 
     def tuner_pack(self, n: int) -> tuple[np.ndarray, ...]:
         """Parameter tuple ``tp`` of :func:`fuzzy_inputs`."""
-        return (as_array(self.lam), as_array(self.s_scale), as_array(self.sdot_scale))
+        return (as_array(self.lam, n, "controller.tuner.lambda"),
+                as_array(self.s_scale, n, "controller.tuner.s_scale"),
+                as_array(self.sdot_scale, n, "controller.tuner.sdot_scale"))
 
     def tuner_state_size(self, n: int) -> int:
         """Length of the tuner state ``ts``."""
@@ -286,11 +288,11 @@ class FuzzyGainTuner(Controller):
             lam=per_dof(f"{prefix}.lambda", cfg.get("lambda", list(lam_default)
                                                     if isinstance(lam_default, tuple)
                                                     else lam_default), n, positive=True),
-            s_scale=per_dof(f"{prefix}.s_scale", cfg.get("s_scale", cls.defaults["s_scale"]), n, positive=True),
-            sdot_scale=per_dof(f"{prefix}.sdot_scale", cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n,
+            s_scale=per_dof(f"{prefix}.s_scale", cls.default(cfg, "s_scale"), n, positive=True),
+            sdot_scale=per_dof(f"{prefix}.sdot_scale", cls.default(cfg, "sdot_scale"), n,
                                positive=True),
             fis_name=fis_name,
-            surface=_surface(f"{prefix}.surface", cfg.get("surface", cls.defaults["surface"])),
+            surface=_surface(f"{prefix}.surface", cls.default(cfg, "surface")),
         )
 
 

@@ -144,6 +144,18 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
     Changing ``controller.type`` drops the base scenario's controller keys that the
     new type does not accept (and its tuner if the new type has no gains to tune),
     so that ``--set controller.type=tdc`` works on any scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        Parsed scenario tables (modified in place).
+    overrides : mapping
+        ``{"controller.L": 0.007, ...}`` (see :func:`parse_overrides`).
+
+    Returns
+    -------
+    dict
+        ``raw``.
     """
     from uvms.control import REGISTRY
 

@@ -238,8 +238,8 @@ def loop_module(functions: dict[str, Callable | None], needs_model: bool,
     body = _TEMPLATE.replace("{model_block}", _MODEL_BLOCK if needs_model else "")
     body = body.replace("{tuner_block}", _TUNER_BLOCK if has_tuner else "")
     body = _expand_accel(body)
-    key = hashlib.sha256((body + ident + _identity(_identity) + _identity(eval_program)
-                          + _identity(reference) + _identity(disturbance)).encode()).hexdigest()[:20]
+    own = "".join(_identity(f) for f in (_identity, eval_program, reference, disturbance))
+    key = hashlib.sha256((body + ident + own).encode()).hexdigest()[:20]
     if key in _LOADED:
         return _LOADED[key]
     source = body.replace("{key}", key) + "".join(f"# {line}\n" for line in ident.split("|"))

@@ -9,7 +9,7 @@ import numba as nb
 
 @nb.njit(cache=True)
 def reference(ref, t, qr, qdr, qddr):
-    """Evaluate the reference ``q_d(t) = c + A sin(ωt + ϕ) + B (1 − e^(−t/T))`` and derivatives.
+    """Write ``q_d(t) = c + A sin(ωt + ϕ) + B (1 − e^(−t/T))`` and its derivatives.
 
     ``ref`` has one row per coordinate: ``(c, A, ω, ϕ, B, T)``; ``T <= 0`` drops
     the exponential term.  The paper's references (Eq. 33, READING.md §2) are

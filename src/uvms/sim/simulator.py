@@ -40,7 +40,7 @@ HYDRO_NAMES = ("rho", "c_d", "cd_d", "cd_l", "d_t", "d1", "d2")
 class Result:
     """Outcome of one run (the Simulation contract of docs/architecture.md).
 
-    Attributes
+    Parameters
     ----------
     names : tuple of str
         Coordinate names.
@@ -160,7 +160,9 @@ def simulate(plant: Any, controller: Controller, *, duration: float, reference: 
         Record one control sample in ``record_every``.
     integrator : {"rk4", "adaptive"}
         ``"adaptive"`` integrates each held period with ``scipy.integrate.solve_ivp``
-        (DOP853, ``rtol``, ``atol``) in Python, for verification.
+        (DOP853) in Python, for verification.
+    rtol, atol : float
+        Tolerances of the adaptive integrator.
     bound : float
         ``|q_i| > bound`` counts as divergence.
     transient : float
@@ -201,6 +203,8 @@ def simulate(plant: Any, controller: Controller, *, duration: float, reference: 
         tp = tuner.tuner_pack(n)
         ts = np.zeros(tuner.tuner_state_size(n))
         fis = tuner.compiled_fis()
+        if hasattr(fis, "reset"):
+            fis.reset()  # the kernel's no-fire "hold" state must not leak between runs
         fis_fn, fis_data = fis.fn, fis.data
     else:
         tp, ts, fis_fn, fis_data = (np.zeros(1),), np.zeros(1), None, (np.zeros(1),)
