@@ -124,6 +124,13 @@ def load_fis(path_or_name: str | os.PathLike, **options: Any) -> FIS:
 def save_fis(fis: FIS, path: str | os.PathLike) -> Path:
     """Write ``fis`` as ``.fis`` or ``.fll`` (by extension), atomically.
 
+    Parameters
+    ----------
+    fis : FIS
+        The system.
+    path : str or path
+        Destination; its extension picks the format.
+
     Returns
     -------
     pathlib.Path

@@ -326,5 +326,19 @@ class FIS:
 
 
 def as_variable(name: str, low: float, high: float, terms: Sequence[tuple[str, str, Sequence[float]]]) -> Variable:
-    """Shorthand: ``as_variable("s", -1, 1, [("NB", "trapezoid", (-1, -1, -0.6, -0.3)), ...])``."""
+    """Build a :class:`Variable` from plain tuples.
+
+    Parameters
+    ----------
+    name : str
+        Variable name.
+    low, high : float
+        Its range.
+    terms : sequence of (name, kind, params)
+        E.g. ``[("NB", "trapezoid", (-1, -1, -0.6, -0.3)), ...]``.
+
+    Returns
+    -------
+    Variable
+    """
     return Variable(name, low, high, tuple(Term(n, k, tuple(p)) for n, k, p in terms))
