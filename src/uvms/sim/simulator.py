@@ -238,6 +238,10 @@ def simulate(plant: Any, controller: Controller, *, duration: float, reference: 
                  noise, rec_t, rec["q"], rec["qd"], rec["qr"], rec["qdr"], rec["tau"],
                  rec["kf"])
 
+    # An empty call resolves the argument types and loads the compiled code (from
+    # Numba's cache in a fresh process) before the clock starts: `elapsed` is the loop.
+    mod.sim_chunk(0, 0, nsteps, L, int(substeps), int(record_every), float(bound), q, qd, tau,
+                  gain, kf, status, *args_tail)
     t0 = time.perf_counter()
     code = 0
     if integrator == "rk4":
