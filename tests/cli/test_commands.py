@@ -123,6 +123,13 @@ def test_bad_scenario_files(tmp_path, capsys):
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
 
 
+def test_reproduce_bad_set_is_a_user_error(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--out", str(out), "--set", "duration=-1", "--no-progress"]) == 2
+    _one_line_error(capsys.readouterr().err, "duration")
+    assert not out.exists()
+
+
 def test_unwritable_out(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("keep")

@@ -332,17 +332,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             if name not in known:
                 raise ConfigError("--only", f"unknown study {name!r}", ", ".join(known))
         plan = [p for p in plan if p[0] in args.only]
+    # Check every study before writing anything: a bad --set value is the user's error
+    # (exit 2, nothing written); a study whose scenario is not shipped is reported as
+    # "not run" in the report.
+    failures: dict[str, str] = {}
+    for name, scenario, extra in plan:
+        try:
+            resolve(scenario, overrides + extra)
+        except ConfigError as exc:
+            if exc.field != "scenario":
+                raise
+            failures[name] = str(exc)
     out = prepare_out_dir(args.out)
     runs: dict[str, Any] = {}
     figures: dict[str, dict[str, Path]] = {}
-    failures: dict[str, str] = {}
     for i, (name, scenario, extra) in enumerate(plan, 1):
         items = overrides + extra
-        try:
-            resolve(scenario, items)
-        except UVMSError as exc:
-            failures[name] = str(exc)
-            print(f"[{i}/{len(plan)}] {name}: not run: {exc}", file=sys.stderr)
+        if name in failures:
+            print(f"[{i}/{len(plan)}] {name}: not run: {failures[name]}", file=sys.stderr)
             continue
         result = SIMULATE(scenario, items, label=name, progress=not args.no_progress)
         paths = _write_outputs(result, out / name, name, plots=True)
