@@ -117,6 +117,9 @@ class Rule:
             raise ConfigError("rule.consequent", "a rule needs at least one output")
         if self.connective not in ("and", "or"):
             raise ConfigError("rule.connective", f"got {self.connective!r}", "and, or")
+        if len(ant) == 1:
+            # one literal: the connective has no effect; normalise so files round-trip
+            object.__setattr__(self, "connective", "and")
         w = check_real("rule.weight", self.weight)
         if not 0.0 <= w <= 1.0:
             raise ConfigError("rule.weight", f"out of range, got {w:g}", "[0, 1]")
