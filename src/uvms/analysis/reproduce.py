@@ -78,6 +78,15 @@ def _scenario_diff(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[tuple[str
     return [(k, fa.get(k), fb.get(k)) for k in keys]
 
 
+def _disturbance(scenario: Mapping[str, Any]) -> str:
+    """``Q_d`` type and the plant's parameter schedules, e.g. ``sine; m_l(t) = 20 + 5*cos(t)``."""
+    parts = [_val(_get(scenario, "disturbance.type"))]
+    schedule = _get(scenario, "plant.schedule") or {}
+    if isinstance(schedule, Mapping):
+        parts += [f"{k}(t) = {v}" for k, v in schedule.items()]
+    return "; ".join(parts)
+
+
 def _val(x: Any) -> str:
     if isinstance(x, (list, tuple)):
         return "[" + ", ".join(_val(v) for v in x) + "]"
@@ -292,7 +301,7 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
         rows.append([f"`{name}`", _val(_get(r.scenario, "controller.type")),
                      fmt(_get(r.scenario, "controller.L")),
                      _val(_get(r.scenario, "controller.M_bar")),
-                     _val(_get(r.scenario, "disturbance.type")), status(r)]
+                     _disturbance(r.scenario), status(r)]
                     + [fmt(dof_metric(r, d, "rmse_after_transient"), 3) for d in all_dofs])
     for name, msg in failures.items():
         rows.append([f"`{name}`", "–", "–", "–", "–", f"not run: {msg}"] + ["–"] * len(all_dofs))
