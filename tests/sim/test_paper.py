@@ -73,6 +73,8 @@ MAX_AFTER = 5e-3
     ("paper-fig11-calibrated", {}),
     # the disturbances of Fig. 11 at the short period of Fig. 10
     ("paper-fig11-calibrated", {"controller.L": 0.001}),
+    # the exact Mamdani kernel instead of the surface table (more joint chattering at 7 ms)
+    ("paper-fig11-calibrated", {"controller.tuner.surface": "exact"}),
 ])
 def test_calibrated_controller_tracks_all_references(name, overrides):
     res = uvms.run(name, overrides)
