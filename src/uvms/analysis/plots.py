@@ -267,7 +267,9 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
             ax.set_xlabel("t [s]")
             ax.set_ylabel(_ylabel(kind, name))
             ax.grid(True, lw=0.3)
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7,
+        # Run labels can be long: the legend goes under the sub-plots, in its own strip.
+        fig.subplots_adjust(bottom=fig.subplotpars.bottom + 0.07)
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", fontsize=7,
                    ncol=min(4, len(members) + (kind == "q")), frameon=False)
         written += save_figure(fig, out / f"compare_{stem}", formats)
     return written
