@@ -125,3 +125,26 @@ def test_conventional_tdc_with_literal_mbar_tracks_pitch_poorly():
     assert not res.diverged
     assert res.metrics["dofs"]["pitch"]["max_abs_error_after_transient"] > 1.0
     assert res.metrics["dofs"]["x"]["rmse_after_transient"] < 0.05
+
+
+def test_chunked_run_with_progress_equals_single_call():
+    """The progress callback splits the loop into chunks; the state carries over exactly."""
+    calls = []
+    a = uvms.run("paper-fig10-calibrated", {"duration": 1.0})
+    b = uvms.run("paper-fig10-calibrated", {"duration": 1.0},
+                 progress=lambda done, total: calls.append(done))
+    assert len(calls) > 50
+    for key in ("q", "qd", "tau", "k_fuzz"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+
+
+def test_seeded_measurement_noise_from_the_scenario():
+    ov = {"duration": 1.0, "noise.type": "gaussian", "noise.q_std": 1e-4, "noise.qd_std": 1e-3}
+    a = uvms.run("paper-fig10-calibrated", ov)
+    b = uvms.run("paper-fig10-calibrated", ov)
+    c = uvms.run("paper-fig10-calibrated", {**ov, "seed": 1})
+    exact = uvms.run("paper-fig10-calibrated", {"duration": 1.0})
+    assert np.array_equal(a.tau, b.tau)
+    assert not np.array_equal(a.tau, c.tau) and not np.array_equal(a.tau, exact.tau)
+    # the recorded state is the true one, and still close to the noise-free run
+    assert np.max(np.abs(a.q - exact.q)) < 0.05
