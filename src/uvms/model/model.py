@@ -98,6 +98,7 @@ class CompiledStructure:
 
 
 _STRUCTURES: dict[str, CompiledStructure] = {}
+_DERIVERS: dict[str, Callable[[], Any]] = {}
 
 
 def structure_key(structure: dict[str, Any]) -> str:
@@ -137,6 +138,7 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
     CompiledStructure
     """
     key = structure_key(structure)
+    _DERIVERS.setdefault(key, derive)
     if key in _STRUCTURES:
         return _STRUCTURES[key]
     folder = cache_dir("models")
@@ -302,8 +304,16 @@ class Model:
             Loaded from the cache folder, where the derivation stored it.
         """
         path = cache_dir("models") / f"uvms_model_{self.key}.sym.pickle"
-        with open(path, "rb") as fh:
-            return pickle.load(fh)
+        try:
+            with open(path, "rb") as fh:
+                return pickle.load(fh)
+        except (OSError, pickle.UnpicklingError, EOFError):
+            derive = _DERIVERS.get(self.key)
+            if derive is None:  # pragma: no cover - structure built elsewhere
+                raise
+            sym = derive()  # the cache was cleaned: derive again and store it
+            _write_pickle(path, sym)
+            return sym
 
     def __repr__(self) -> str:
         return f"Model(n={self.n}, names={self.names}, key={self.key!r})"

@@ -1,0 +1,167 @@
+"""Speed of the dynamics models (issue 2 targets), printed as measured figures.
+
+1. Forward dynamics called from compiled code (a jitted loop that receives
+   ``model.kernels.forward_dynamics`` as an argument): time per call.
+   Targets: 4-DOF <= 1 us, 8-DOF <= 5 us.
+2. First derivation of the 8-DOF model in a fresh process with an empty
+   cache (SymPy derivation + code generation; Numba compilation of the
+   kernels reported separately).  Target <= 60 s.
+3. Cached load of the 8-DOF model in a fresh process (import, load, first
+   call, i.e. Numba's on-disk cache).  Target <= 1 s.
+
+Run: ``python benchmarks/bench_model.py``.  The machine is shared, so the
+figures are medians of a few repeats.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=False)
+def _loop(fd, q, qd, tau, p, out, calls):
+    s = 0.0
+    for k in range(calls):
+        q[0] = 1e-9 * k  # a changing input, so nothing can be hoisted
+        fd(q, qd, tau, p, out)
+        s += out[0]
+    return s
+
+
+@numba.njit(cache=False)
+def _empty_loop(q, out, calls):
+    s = 0.0
+    for k in range(calls):
+        q[0] = 1e-9 * k
+        out[0] = q[0]
+        s += out[0]
+    return s
+
+
+def per_call(model, calls=200_000, repeats=5):
+    """Median seconds per forward-dynamics call from compiled code."""
+    n = model.n
+    rng = np.random.default_rng(0)
+    q, qd, tau = rng.normal(size=n) * 0.3, rng.normal(size=n), rng.normal(size=n)
+    out = np.empty(n)
+    p = model.p.copy()
+    fd = model.kernels.forward_dynamics
+    _loop(fd, q, qd, tau, p, out, 10)
+    _empty_loop(q, out, 10)
+    times, base = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _loop(fd, q, qd, tau, p, out, calls)
+        times.append((time.perf_counter() - t0) / calls)
+        t0 = time.perf_counter()
+        _empty_loop(q, out, calls)
+        base.append((time.perf_counter() - t0) / calls)
+    return statistics.median(times), statistics.median(base)
+
+
+FRESH = r"""
+import json, time
+t0 = time.perf_counter()
+from uvms.model import paper_8dof
+import numpy as np
+t1 = time.perf_counter()
+m = paper_8dof()
+t2 = time.perf_counter()
+z = np.zeros(8)
+m.forward_dynamics(z, z, z)
+t25 = time.perf_counter()
+m.mass_matrix(z); m.coriolis(z, z); m.coriolis_matrix(z, z)
+m.drag(z, z); m.restoring(z); m.kinetic_energy(z, z); m.potential_energy(z)
+t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "build": t2 - t1, "derived_in": m.structure.derived_in,
+                  "from_cache": m.structure.from_cache, "first_calls": t3 - t2,
+                  "first_fd": t25 - t2}))
+"""
+
+
+BASELINE = r"""
+import json, sys, time
+t0 = time.perf_counter()
+sys.path.insert(0, {folder!r})
+import numpy as np
+import trivial_mod
+trivial_mod.f(np.zeros(3))
+print(json.dumps({{"numba_startup": time.perf_counter() - t0}}))
+"""
+
+TRIVIAL = """
+import numba
+
+
+@numba.njit(cache=True)
+def f(x):
+    return x[0] + 1.0
+"""
+
+
+def numba_baseline(folder: str) -> float:
+    """Seconds a fresh process needs to import Numba and call one cached function."""
+    with open(os.path.join(folder, "trivial_mod.py"), "w") as fh:
+        fh.write(TRIVIAL)
+    code = BASELINE.format(folder=folder)
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+    runs = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                             text=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1])["numba_startup"])
+    return statistics.median(runs)
+
+
+def fresh_process(cache: str) -> dict:
+    env = dict(os.environ, UVMS_CACHE_DIR=cache)
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", FRESH], env=env, capture_output=True,
+                         text=True, check=True)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res["process_total"] = time.perf_counter() - t0
+    return res
+
+
+def main() -> None:
+    from uvms.model import paper_4dof, paper_8dof
+
+    print(f"numba {numba.__version__}, numpy {np.__version__}, python {sys.version.split()[0]}")
+    for name, factory, target in (("4-DOF", paper_4dof, 1e-6), ("8-DOF", paper_8dof, 5e-6)):
+        t, base = per_call(factory())
+        verdict = "meets" if t <= target else "MISSES"
+        print(f"{name} forward dynamics from compiled code: {t * 1e9:.0f} ns/call "
+              f"(empty loop {base * 1e9:.1f} ns; target {target * 1e6:.0f} us: {verdict})")
+    with tempfile.TemporaryDirectory(prefix="uvms-bench-") as cache:
+        first = fresh_process(cache)
+        print(f"8-DOF first derivation (fresh process, empty cache): derivation + code "
+              f"generation {first['derived_in']:.1f} s (target 60 s: "
+              f"{'meets' if first['derived_in'] <= 60 else 'MISSES'}); Numba compilation of "
+              f"the 8 kernels {first['first_calls']:.1f} s, of which forward_dynamics alone "
+              f"(all a simulator needs) {first['first_fd']:.1f} s; whole process "
+              f"{first['process_total']:.1f} s")
+        loads = [fresh_process(cache) for _ in range(3)]
+        assert all(r["from_cache"] for r in loads)
+        load = statistics.median(r["import"] + r["build"] + r["first_calls"] for r in loads)
+        load_fd = statistics.median(r["import"] + r["build"] + r["first_fd"] for r in loads)
+        tot = statistics.median(r["process_total"] for r in loads)
+        base = numba_baseline(cache)
+        print(f"8-DOF cached load (fresh process): import + load + first call of every kernel "
+              f"{load:.2f} s (target 1 s: {'meets' if load <= 1 else 'MISSES'}); whole "
+              f"process incl. interpreter start {tot:.2f} s")
+        print(f"  import + load + first forward_dynamics call: {load_fd:.2f} s")
+        print(f"  of which Numba's own start-up (import numpy + numba and call one trivial "
+              f"cached function): {base:.2f} s; attributable to the model: {load - base:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
