@@ -76,6 +76,10 @@ def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
         if not os.path.exists(spec):
             raise ConfigError(field, f"file not found: {spec!r}", "'paper' or a .fis/.fll path")
         fis = fz.load_fis(spec)
+    n_in, n_out = len(getattr(fis, "inputs", ())), len(getattr(fis, "outputs", ()))
+    if n_in != 2 or n_out < 1:
+        raise ConfigError(field, f"the FIS has {n_in} inputs and {n_out} outputs",
+                          "two inputs (s, sdot) and at least one output")
     _FIS_CACHE[spec] = fis
     return fis
 
