@@ -200,10 +200,6 @@ def simulate(scenario: str, overrides: Sequence[str], label: str = "",
 SIMULATE: Callable[..., Any] = simulate
 
 
-def _label(result: Any, fallback: str) -> str:
-    return str((getattr(result, "scenario", None) or {}).get("name") or fallback)
-
-
 def _write_outputs(result: Any, folder: Path, label: str, plots: bool) -> list[Path]:
     from uvms.analysis.io import write_run
 
@@ -322,6 +318,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     """
     from uvms.analysis.io import prepare_out_dir
     from uvms.analysis.plots import plot_compare
+    from uvms.analysis.report import status
     from uvms.analysis.reproduce import build_report
 
     overrides = check_overrides(args.overrides)
@@ -355,8 +352,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         paths = _write_outputs(result, out / name, name, plots=True)
         runs[name] = result
         figures[name] = {p.stem: p for p in paths if p.suffix == ".png"}
-        from uvms.analysis.report import status
-
         print(f"[{i}/{len(plan)}] {name}: {status(result)}")
     compare = []
     for a, b, what in (("paper-fig10", "paper-fig10-calibrated", "literal vs calibrated, Fig. 10"),
