@@ -320,5 +320,9 @@ def test_bad_states_and_structure_changes(m8):
     desc = UVMSDescription(links=(DHLink("k", "q9", a=1.0, alpha=0.0),), active=("z", "q9"))
     m = build_model(desc)
     assert m.with_params(m_k=2.0).p[m.param_index("m_k")] == 2.0
-    with pytest.raises(ConfigError, match="changes the model structure"):
-        m.with_params(d_k=0.3)  # d from zero to non-zero: a new derivation
+    m2 = m.with_params(d_k=0.3)  # d from zero to non-zero: another structure
+    assert m2.key != m.key
+    # a slanted rod (a = 1, d = 0.3) spinning about the joint axis: ½ m ω² a² / 3
+    assert m2.kinetic_energy([0.0, 0.0], [0.0, 1.0]) == pytest.approx(0.5 * 1.0 * 1.0**2 / 3)
+    m8l = m8.with_params(energy="literal")
+    assert m8l.key != m8.key and m8l.key == paper_8dof(energy="literal").key

@@ -270,7 +270,11 @@ class Model:
                               ", ".join(self._st.param_names)) from None
 
     def with_params(self, **changes: Any) -> Model:
-        """Return a model with the same kernels and changed parameters.
+        """Return a model with changed parameters, sharing the compiled kernels.
+
+        Runtime parameters only change :attr:`p`.  A change of structure (e.g.
+        ``energy="literal"`` or ``active=...`` on the 8-DOF parameters) returns
+        the model of the new structure, derived or loaded from the cache.
 
         Parameters
         ----------
@@ -290,9 +294,12 @@ class Model:
                     raise ConfigError(k, "unknown parameter", ", ".join(sorted(fields)))
             new = dataclasses.replace(self.params, **changes)
         if hasattr(new, "structure") and structure_key(new.structure()) != self.key:
-            bad = ", ".join(sorted(changes))
-            raise ConfigError(bad, "changes the model structure (e.g. a DH length to or "
-                              "from zero); build a new model instead")
+            # A structural change (switch, active coordinates, a DH length to or
+            # from zero) needs other kernels: derive or load them.
+            from uvms.model.factory import build_model
+
+            desc = new.description() if hasattr(new, "description") else new
+            return build_model(desc, params=new)
         return Model(self._st, new)
 
     def symbolic(self):
