@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 import uvms
+import uvms.scenarios
 from uvms.fuzzy import paper_fis
 from uvms.model import paper_4dof
 from uvms.sim.run import reference_rows
