@@ -249,6 +249,16 @@ class FIS:
                 if name not in names:
                     raise ConfigError("fis.universes", f"unknown variable {name!r}", ", ".join(names))
 
+    def __getstate__(self) -> dict:
+        # the compiled kernel (scratch, held state) is not part of the description:
+        # pickles (used as cache keys elsewhere) depend on the description only
+        state = dict(self.__dict__)
+        state["_cache"] = {}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
     # --------------------------------------------------------------- queries
     def input_index(self, name: str) -> int:
         """Index of input ``name``."""
