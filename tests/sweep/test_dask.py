@@ -34,3 +34,20 @@ def test_unreachable_scheduler_is_a_one_line_error(tmp_path, fake):
         sweep(stability_spec(), tmp_path / "o", executor=DaskExecutor("tcp://127.0.0.1:9", connect_timeout=1), **fake)
     with pytest.raises(ConfigError, match="--scheduler: bad address"):
         sweep(stability_spec(), tmp_path / "o", scheduler="localhost:8786", **fake)
+
+
+def test_dask_worker_deaths_are_rescheduled_then_recorded(tmp_path, fake):
+    import dask
+
+    # A worker process killed once: Dask reschedules its task itself, the run is ok.
+    marker = tmp_path / "crashed"
+    spec = {"base": "fake", "grid": {"fake.crash_marker": ["", str(marker)]}}
+    df = sweep(spec, tmp_path / "once", dask_local=2, **fake)
+    assert marker.exists() and list(df["status"]) == ["ok", "ok"]
+    # A run that kills its worker every time: KilledWorker, retried alone, then an error row
+    # (each death costs a worker restart, so keep the counts small).
+    spec = {"base": "fake", "grid": {"fake.crash_always": [False, True]}}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        df = sweep(spec, tmp_path / "always", dask_local=2, max_retries=0, **fake)
+    assert list(df["status"]) == ["ok", "error"] and list(df["attempts"]) == [1, 2]
+    assert df.loc[1, "message"].startswith("worker lost in 2 attempts (last: KilledWorker")

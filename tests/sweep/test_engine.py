@@ -99,8 +99,9 @@ def test_worker_that_always_dies_becomes_an_error_row(tmp_path, fake):
     df = read_results(tmp_path / "out")
     assert summary.counts == {"ok": 3, "error": 3}
     bad = df[df["fake.crash_always"]]
-    assert (bad["status"] == "error").all() and bad["message"].str.startswith("worker died 2 times").all()
-    assert (bad["attempts"] == 2).all()
+    # Lost once among other runs (not blamed), then twice alone: 1 + (max_retries + 1) attempts.
+    assert (bad["status"] == "error").all() and bad["message"].str.startswith("worker lost in 3 attempts").all()
+    assert (bad["attempts"] == 3).all()
     assert (df.loc[~df["fake.crash_always"], "status"] == "ok").all()
 
 

@@ -52,7 +52,7 @@ def register(subparsers: Any) -> None:
     run.add_argument("--flush-seconds", type=float, default=10.0, metavar="S",
                      help="write a part at least every S seconds (default 10)")
     run.add_argument("--max-retries", type=int, default=3, metavar="N",
-                     help="resubmissions of a run whose worker died (default 3)")
+                     help="retries of a run that killed its worker while running alone (default 3)")
     run.add_argument("--run-fn", metavar="MODULE:FUNC", help="run function instead of uvms.run "
                      "(module:function or file.py:function; for testing and extensions)")
     run.add_argument("--loader", metavar="MODULE:FUNC", help="scenario loader checking the spec, with --run-fn "

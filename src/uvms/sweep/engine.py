@@ -117,15 +117,17 @@ class _Driver:
         self.run_fn = run_fn
         self.max_retries = max_retries
         self.traces = set(spec.traces)
-        self.failures: dict[int, int] = {}
-        self.retry: deque[int] = deque()
+        self.failures: dict[int, int] = {}  # run id -> executions lost with their worker
+        self.charged: dict[int, int] = {}  # run id -> losses while running alone
+        self.suspects: deque[int] = deque()  # lost runs, to be run alone
+        self.requeue: deque[int] = deque()  # never started (pool broke before they ran)
         self.retried = 0
         self.ran = 0
 
     def payload(self, plans: list[RunPlan]) -> list[tuple[int, dict[str, Any], bool]]:
         return [(p.run_id, p.overrides, p.run_id in self.traces) for p in plans]
 
-    def accept(self, plans: list[RunPlan], results: list[tuple[dict[str, Any], Any]]) -> None:
+    def accept(self, plans: list[RunPlan], results: list[tuple[dict[str, Any], Any]], completed: bool = True) -> None:
         """Merge worker rows with the recorded parameters and buffer them."""
         by_id = {p.run_id: p for p in plans}
         rows = []
@@ -133,29 +135,40 @@ class _Driver:
             plan = by_id[row["run_id"]]
             row.update(plan.params)
             row["seed"] = plan.seed
-            row["attempts"] = self.failures.get(plan.run_id, 0) + 1
+            row["attempts"] = self.failures.get(plan.run_id, 0) + (1 if completed else 0)
             if trace:
                 self.store.write_trace(plan.run_id, trace)
             rows.append(row)
         self.writer.add(rows)
         self.ran += len(rows)
 
-    def error_rows(self, plans: list[RunPlan], message: str) -> None:
+    def error_rows(self, plans: list[RunPlan], message: str, completed: bool = True) -> None:
         """Record runs that could not be computed at all."""
         rows = [{"run_id": p.run_id, "status": "error", "message": message, "time": math.nan,
                  "elapsed": math.nan} for p in plans]
-        self.accept(plans, [(r, None) for r in rows])
+        self.accept(plans, [(r, None) for r in rows], completed=completed)
 
-    def worker_lost(self, plans: list[RunPlan], exc: BaseException) -> None:
-        """Count a death against each run of a batch; retry them one by one."""
+    def worker_lost(self, plans: list[RunPlan], exc: BaseException, alone: bool) -> None:
+        """Handle runs whose worker died.
+
+        A worker's death cannot be blamed on one run of a batch, nor, with a
+        process pool, on one batch among those in flight.  So lost runs become
+        suspects, each later run alone with nothing else in flight; only a death
+        while alone counts against the run, up to ``max_retries`` retries.
+        """
         for p in plans:
-            n = self.failures[p.run_id] = self.failures.get(p.run_id, 0) + 1
-            if n > self.max_retries:
-                self.failures[p.run_id] = n - 1  # attempts column = n
-                self.error_rows([p], f"worker died {n} times ({type(exc).__name__}: {exc})"[:500])
+            self.failures[p.run_id] = self.failures.get(p.run_id, 0) + 1
+            if not alone:
+                self.suspects.append(p.run_id)
+                self.retried += 1
+                continue
+            charged = self.charged[p.run_id] = self.charged.get(p.run_id, 0) + 1
+            if charged > self.max_retries:
+                n = self.failures[p.run_id]
+                self.error_rows([p], f"worker lost in {n} attempts (last: {type(exc).__name__}: {exc})"[:500],
+                                completed=False)
             else:
-                # Alone in its batch, a run that kills its worker takes no other run with it.
-                self.retry.append(p.run_id)
+                self.suspects.appendleft(p.run_id)
                 self.retried += 1
 
 
@@ -236,7 +249,8 @@ def run_sweep(
     flush_seconds : float
         Write a part at least this often while runs finish.
     max_retries : int
-        Resubmissions of a run whose worker died before it is recorded as an error.
+        Retries of a run that killed its worker while running alone, before it is
+        recorded as an error (runs lost alongside others are retried alone first).
     progress : bool
         Show a progress bar on stderr.
     executor : LocalExecutor or DaskExecutor, optional
@@ -323,15 +337,20 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
 
     spec = driver.spec
     window = max(2, WINDOW_PER_WORKER * ex.n_workers)
-    in_flight: dict[Any, list[RunPlan]] = {}
+    in_flight: dict[Any, tuple[list[RunPlan], bool]] = {}
     bar = tqdm(total=total, initial=driver.ran, unit="run", disable=not progress, file=sys.stderr,
                smoothing=0.1, dynamic_ncols=True)
     exhausted = False
     try:
         while True:
             while len(in_flight) < window:
-                if driver.retry:
-                    ids = [driver.retry.popleft()]
+                alone = False
+                if driver.suspects:
+                    if in_flight:
+                        break  # a suspect runs alone: let the others drain first
+                    ids, alone = [driver.suspects.popleft()], True
+                elif driver.requeue:
+                    ids = [driver.requeue.popleft() for _ in range(min(batch_size, len(driver.requeue)))]
                 elif not exhausted:
                     ids = []
                     for rid in pending:
@@ -350,28 +369,30 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
                 except Exception as exc:
                     if not ex.lost(exc):
                         raise
-                    # The pool broke under us: these runs never started, so no
-                    # failure is counted; they go back to the queue.
-                    driver.retry.extendleft(reversed(ids))
+                    # The pool broke under us: these runs never started, so they are
+                    # not suspects; they go back to the queue.
+                    (driver.suspects if alone else driver.requeue).extendleft(reversed(ids))
                     break
-                in_flight[fut] = plans
+                in_flight[fut] = (plans, alone)
+                if alone:
+                    break
             if not in_flight:
                 if ex.broken:
                     ex.restart()
                     continue
-                if driver.retry or not exhausted:
+                if driver.suspects or driver.requeue or not exhausted:
                     continue
                 break
             finished = ex.wait(in_flight.keys(), timeout=1.0)
-            lost: list[tuple[list[RunPlan], BaseException]] = []
+            lost: list[tuple[list[RunPlan], BaseException, bool]] = []
             before = driver.ran
             for fut in finished:
-                plans = in_flight.pop(fut)
+                plans, alone = in_flight.pop(fut)
                 try:
                     results = fut.result()
                 except BaseException as exc:  # noqa: BLE001 - classified below
                     if ex.lost(exc):
-                        lost.append((plans, exc))
+                        lost.append((plans, exc, alone))
                     elif isinstance(exc, (KeyboardInterrupt, SystemExit)):
                         raise
                     else:  # the batch itself failed (e.g. results not transferable)
@@ -382,12 +403,12 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
                 # Every future of a broken pool fails; collect them now and start afresh.
                 from concurrent.futures.process import BrokenProcessPool
 
-                for fut, plans in in_flight.items():
-                    lost.append((plans, BrokenProcessPool("a worker process died")))
+                for fut, (plans, alone) in in_flight.items():
+                    lost.append((plans, BrokenProcessPool("a worker process died"), alone))
                 in_flight.clear()
                 ex.restart()
-            for plans, exc in lost:
-                driver.worker_lost(plans, exc)
+            for plans, exc, alone in lost:
+                driver.worker_lost(plans, exc, alone)
             driver.writer.tick()
             bar.update(driver.ran - before)
     finally:
