@@ -36,12 +36,12 @@ def compiled_loop(fn, data, xs):
     return s
 
 
-def best_of(f, repeats: int) -> float:
+def best_of(f, repeats: int, clock=time.perf_counter) -> float:
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         f()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -58,6 +58,9 @@ def main() -> None:
     xs = rng.uniform(-1, 1, (args.n, 2))
     compiled_loop(kern.fn, kern.data, xs[:100])  # compile / load from cache
     t_comp = best_of(lambda: compiled_loop(kern.fn, kern.data, xs), args.repeats) / args.n
+    # CPU time of this process: on a shared, oversubscribed machine wall time also
+    # counts the time other processes hold the core
+    t_comp_cpu = best_of(lambda: compiled_loop(kern.fn, kern.data, xs), args.repeats, time.process_time) / args.n
 
     from fuzzy_helpers import sk_eval, skfuzzy_twin
 
@@ -68,20 +71,31 @@ def main() -> None:
         warnings.simplefilter("ignore")
         sk_eval(sim, fis, pts[0])
         t0 = time.perf_counter()
+        c0 = time.process_time()
         ref = [sk_eval(sim, fis, p) for p in pts]
         t_sk = (time.perf_counter() - t0) / args.sk
+        t_sk_cpu = (time.process_time() - c0) / args.sk
     err = float(np.max(np.abs(np.array(ref) - fis.evaluate(pts[:, 0], pts[:, 1]))))
 
     s, sd = xs[:, 0].copy(), xs[:, 1].copy()
     fis.evaluate(s[:100], sd[:100])
     t_batch = best_of(lambda: fis.evaluate(s, sd), args.repeats)
+    t_batch_cpu = best_of(lambda: fis.evaluate(s, sd), args.repeats, time.process_time)
+    import os
 
-    print(f"numba {numba.__version__}, numpy {np.__version__}, n = {args.n}")
-    print(f"compiled (paper FIS, exact centroid): {t_comp * 1e6:.4f} us per evaluation  (target <= 0.2 us)")
-    print(f"scikit-fuzzy compute():               {t_sk * 1e6:.1f} us per evaluation  "
-          f"(|difference| <= {err:.2e} on its 101-point output universe)")
-    print(f"ratio scikit-fuzzy / compiled:        {t_sk / t_comp:,.0f}x  (target >= 10,000x)")
-    print(f"batch fis.evaluate from Python:       {args.n / t_batch / 1e6:.2f} million evaluations/s  (target >= 5)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+
+    print(f"numba {numba.__version__}, numpy {np.__version__}, n = {args.n}, load average {load:.2f}, "
+          f"{os.cpu_count()} CPUs")
+    print("                                      wall clock          process CPU time")
+    print(f"compiled (paper FIS, exact centroid): {t_comp * 1e6:8.4f} us/eval      {t_comp_cpu * 1e6:8.4f} us/eval"
+          "   (target <= 0.2 us)")
+    print(f"scikit-fuzzy compute():               {t_sk * 1e6:8.1f} us/eval      {t_sk_cpu * 1e6:8.1f} us/eval"
+          f"   (|difference| <= {err:.2e}: its 101-point output universe)")
+    print(f"ratio scikit-fuzzy / compiled:        {t_sk / t_comp:8,.0f}x             {t_sk_cpu / t_comp_cpu:8,.0f}x"
+          "   (target >= 10,000x)")
+    print(f"batch fis.evaluate from Python:       {args.n / t_batch / 1e6:8.2f} M evals/s   "
+          f"{args.n / t_batch_cpu / 1e6:8.2f} M evals/s   (target >= 5 million/s)")
 
 
 if __name__ == "__main__":

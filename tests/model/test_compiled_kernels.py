@@ -96,3 +96,18 @@ def test_kernels_write_into_given_arrays():
         np.testing.assert_array_equal(out_n, ref)
     assert k.kinetic_energy(q, qd, m.p) == m.kinetic_energy(q, qd)
     assert k.potential_energy(q, m.p) == m.potential_energy(q)
+
+
+def test_forward_dynamics_allocates_nothing():
+    """The compiled forward dynamics contains no call into Numba's allocator."""
+    import numba
+
+    m = paper_4dof()
+    fresh = numba.njit(m.kernels.forward_dynamics.py_func)  # uncached copy: inspectable
+    z = np.zeros(4)
+    out = np.empty(4)
+    fresh(z, z, z, m.p, out)
+    ir = "\n".join(fresh.inspect_llvm().values())
+    assert "define" in ir and "@llvm.cos.f64" in ir  # the IR is really there
+    for allocator in ("NRT_MemInfo_alloc", "NRT_Allocate", "NRT_MemInfo_new"):
+        assert allocator not in ir

@@ -277,6 +277,42 @@ def test_vehicle_rotational_energy_exact_and_literal():
         np.testing.assert_allclose(literal.mass_matrix(q)[3:, 3:], np.diag([3.0, 2.0, 1.0]))
 
 
+def _body_rate_matrix(R_of, q, eps=1e-6):
+    """E with ω_body = E @ (yaw, pitch, roll) rates, by finite differences of R."""
+    E = np.empty((3, 3))
+    for col, idx in enumerate((3, 4, 5)):
+        dq = np.zeros(6)
+        dq[idx] = eps
+        W = R_of(q).T @ (R_of(q + dq) - R_of(q - dq)) / (2 * eps)
+        E[:, col] = [W[2, 1], W[0, 2], W[1, 0]]
+    return E
+
+
+@pytest.mark.parametrize(
+    ("euler", "R_of"),
+    [("zyx", lambda q: _rz(q[3]) @ _ry(q[4]) @ _rx(q[5])),
+     ("zxy", lambda q: _rz(q[3]) @ _rx(q[5]) @ _ry(q[4]))],
+)
+def test_vehicle_rotational_energy_of_both_euler_conventions(euler, R_of):
+    veh = Vehicle(mass=10.0, radius=0.5, inertia=(1.0, 2.0, 3.0))
+    m = build_model(UVMSDescription(vehicle=veh, euler=euler))
+    rng = np.random.default_rng(21)
+    for _ in range(5):
+        q = rng.uniform(-1.2, 1.2, 6)
+        E = _body_rate_matrix(R_of, q)
+        np.testing.assert_allclose(m.mass_matrix(q)[3:, 3:], E.T @ np.diag([1.0, 2.0, 3.0]) @ E,
+                                   atol=1e-8)
+
+
+def test_zxy_convention_is_regular_at_pitch_90_degrees():
+    q = np.zeros(8)
+    q[4] = np.pi / 2
+    regular = paper_8dof(euler="zxy").mass_matrix(q)
+    singular = paper_8dof().mass_matrix(q)
+    assert np.linalg.eigvalsh(regular).min() > 1.0
+    assert np.linalg.eigvalsh(singular).min() < 1e-6 * np.linalg.eigvalsh(singular).max()
+
+
 def test_with_params_reuses_kernels(m8):
     m = m8.with_params(m_l=25.0, a_l=1.2)
     assert m.kernels is m8.kernels

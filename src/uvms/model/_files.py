@@ -10,7 +10,7 @@ from pathlib import Path
 from types import ModuleType
 
 #: Bump when the generated code changes shape, so old cache files are ignored.
-CODEGEN_VERSION = 3
+CODEGEN_VERSION = 4
 
 KERNEL_NAMES = (
     "mass_matrix",

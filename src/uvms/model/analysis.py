@@ -22,7 +22,7 @@ import numpy as np
 from uvms.errors import ConfigError
 from uvms.model.model import Model
 
-#: Pitch is kept away from ±90°, where Z-Y-X Euler angles are singular.
+#: The middle Euler angle is kept away from ±90°, where the convention is singular.
 PITCH_LIMIT = 1.4
 
 
@@ -40,9 +40,10 @@ def angle_ranges(model: Model) -> dict[str, tuple[float, float]]:
     """
     out = {}
     euler = "yaw" in model.names or "roll" in model.names
+    middle = "roll" if getattr(model.params, "euler", "zyx") == "zxy" else "pitch"
     for name, ang in zip(model.names, model.angular):
         if ang:
-            lim = PITCH_LIMIT if (name == "pitch" and euler) else math.pi
+            lim = PITCH_LIMIT if (name == middle and euler) else math.pi
             out[name] = (-lim, lim)
     return out
 

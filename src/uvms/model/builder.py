@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from uvms.model.description import UVMSDescription
+from uvms.model.description import EULER_AXES, EULER_COORDS, UVMSDescription
 from uvms.model.symbolic import SymbolicModel, lagrange
 
 
@@ -104,14 +104,17 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
     other = [i for i in range(n) if i not in trans]
 
     # --- vehicle -------------------------------------------------------
-    yaw, pitch, roll = val["yaw"], val["pitch"], val["roll"]
-    Rv = _rz(yaw) * _ry(pitch) * _rx(roll)
+    # Euler angles: R = R_a1(θ1) R_a2(θ2) R_a3(θ3); body angular velocity
+    # ω_b = (R_a2 R_a3)ᵀ e_a1 θ̇1 + R_a3ᵀ e_a2 θ̇2 + e_a3 θ̇3 (no simplification needed).
+    rot = {"x": _rx, "y": _ry, "z": _rz}
+    unit = {"x": sp.Matrix([1, 0, 0]), "y": sp.Matrix([0, 1, 0]), "z": sp.Matrix([0, 0, 1])}
+    order = [(EULER_AXES[desc.euler][k], c) for k, c in enumerate(EULER_COORDS[desc.euler])]
+    R1, R2, R3 = (rot[a](val[c]) for a, c in order)
+    Rv = R1 * R2 * R3
     pdot = sp.Matrix([rate["x"], rate["y"], rate["z"]])
-    sr, cr, sp_, cp = sp.sin(roll), sp.cos(roll), sp.sin(pitch), sp.cos(pitch)
-    # body angular velocity of Z-Y-X Euler angles
-    w_b = sp.Matrix([rate["roll"] - sp_ * rate["yaw"],
-                     cr * rate["pitch"] + sr * cp * rate["yaw"],
-                     -sr * rate["pitch"] + cr * cp * rate["yaw"]])
+    (a1, c1), (a2, c2), (a3, c3) = order
+    w_b = ((R2 * R3).T * unit[a1] * rate[c1] + R3.T * unit[a2] * rate[c2]
+           + unit[a3] * rate[c3])
     Sel = pdot.jacobian(qdv)  # 3 x n selector of the translational rates
 
     def point_blocks(r_b: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:

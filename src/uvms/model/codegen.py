@@ -262,7 +262,20 @@ def generate_source(sym: SymbolicModel, key: str) -> str:
     ]
     body = "\n".join(head + out) + "\n"
     digest = hashlib.sha256(body.encode()).hexdigest()[:16]
-    tail = ["", "", "# Deterministic UUIDs: see uvms.model.codegen (cross-process caching)."]
+    tail = [
+        "",
+        "",
+        "# Deterministic UUIDs: see uvms.model.codegen (cross-process caching of jitted",
+        "# callers).  _set_uuid is Numba-internal; without it only that caching is lost.",
+        "for _f, _name in (",
+    ]
     for name in KERNEL_NAMES:
-        tail.append(f'{name}._set_uuid("uvms-model-{key}-{digest}-{name}")')
+        tail.append(f'    ({name}, "{name}"),')
+    tail += [
+        "):",
+        "    try:",
+        f'        _f._set_uuid("uvms-model-{key}-{digest}-" + _name)',
+        "    except (AttributeError, AssertionError):  # pragma: no cover",
+        "        pass",
+    ]
     return body + "\n".join(tail) + "\n"

@@ -31,6 +31,9 @@ from uvms.validation import (
 VEHICLE_COORDINATES = ("x", "y", "z", "yaw", "pitch", "roll")
 ENERGY_CHOICES = ("exact", "literal")
 RESTORING_CHOICES = ("full", "paper")
+#: Vehicle orientation conventions: rotation axes and the coordinate of each, outer first.
+EULER_AXES = {"zyx": "zyx", "zxy": "zxy"}
+EULER_COORDS = {"zyx": ("yaw", "pitch", "roll"), "zxy": ("yaw", "roll", "pitch")}
 
 
 def _set(obj: Any, name: str, value: Any) -> None:
@@ -206,6 +209,11 @@ class UVMSDescription:
         Gravity [m/s²].
     gauss_points : int
         Gauss–Legendre points per link for the strip-theory drag (Eq. 9–10).
+    euler : {"zyx", "zxy"}
+        Vehicle orientation: ``"zyx"`` (ours, default), ``R = Rz(yaw) Ry(pitch)
+        Rx(roll)``, singular at ``pitch = ±90°``; ``"zxy"``, ``R = Rz(yaw)
+        Rx(roll) Ry(pitch)``, singular at ``roll = ±90°`` instead, for motions
+        that pitch through ±90° (the references of Eq. 33 go to π).
     """
 
     vehicle: Vehicle = dataclasses.field(default_factory=Vehicle)
@@ -217,6 +225,7 @@ class UVMSDescription:
     rho: float = 1000.0
     g: float = 9.81
     gauss_points: int = 5
+    euler: str = "zyx"
 
     def __post_init__(self) -> None:
         if not isinstance(self.vehicle, Vehicle):
@@ -254,6 +263,8 @@ class UVMSDescription:
         if self.restoring not in RESTORING_CHOICES:
             raise ConfigError("restoring", f"unknown choice {self.restoring!r}",
                               ", ".join(RESTORING_CHOICES))
+        if self.euler not in EULER_AXES:
+            raise ConfigError("euler", f"unknown choice {self.euler!r}", ", ".join(EULER_AXES))
         _set(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
         _set(self, "g", check_nonnegative("g", self.g, "m/s^2"))
         if (isinstance(self.gauss_points, bool) or not isinstance(self.gauss_points, int)
@@ -328,6 +339,7 @@ class UVMSDescription:
             "energy": self.energy,
             "restoring": self.restoring,
             "gauss_points": self.gauss_points,
+            "euler": self.euler,
             "params": list(self.runtime_names()),
         }
 

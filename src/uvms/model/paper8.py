@@ -62,6 +62,9 @@ class Paper8DOFParams:
         Coordinates kept (others locked at 0); ``None``: all eight.
     gauss_points : int
         Gauss–Legendre points per link for the strip drag (ours: 5).
+    euler : {"zyx", "zxy"}
+        Vehicle orientation convention (see :class:`UVMSDescription`); with the
+        exact energy, ``"zyx"`` makes ``M`` singular at ``pitch = ±90°``.
     """
 
     m_v: float = 100.0
@@ -82,6 +85,7 @@ class Paper8DOFParams:
     restoring: str = "full"
     active: tuple[str, ...] | None = None
     gauss_points: int = 5
+    euler: str = "zyx"
 
     def __post_init__(self) -> None:
         for name, unit in (("m_v", "kg"), ("l_v", "m"), ("m_d", "kg"), ("d_v", "m"),
@@ -109,7 +113,7 @@ class Paper8DOFParams:
                             d2=self.d2),
             links=links, mount=Mount(direction=(0.0, 0.0, 1.0)),
             active=self.active, energy=self.energy, restoring=self.restoring,
-            rho=self.rho, g=self.g, gauss_points=self.gauss_points,
+            rho=self.rho, g=self.g, gauss_points=self.gauss_points, euler=self.euler,
         )
 
     def runtime_values(self) -> dict[str, float]:
