@@ -247,6 +247,10 @@ def _linear_pieces(I: np.ndarray, F: np.ndarray, nk: int, nb: int) -> int:
     o_kind = I[H_OUT_KIND]
     o_par = I[H_OUT_PAR]
     w_par = I[H_OUT_PAR + 2]
+    o_vx = I[H_OUT_VX]
+    o_vy = I[H_OUT_VY]
+    w_v = I[H_OUT_VX + 2]
+    o_nv = I[H_OUT_NV]
     o_fa = I[H_S_FA]
     o_fb = I[H_S_FB]
     o_sub = I[H_S_U]  # small buffer for crossing points
@@ -264,8 +268,18 @@ def _linear_pieces(I: np.ndarray, F: np.ndarray, nk: int, nb: int) -> int:
             continue
         x1 = a + 0.25 * h
         x2 = a + 0.75 * h
+        live = 0
         for k in range(nk):
             t = I[o_sht + k]
+            # a term that is zero at both ends of its vertex list is zero outside them
+            qv = o_vx + t * w_v
+            nvt = I[o_nv + t]
+            if (b <= F[qv] or a >= F[qv + nvt - 1]) and F[o_vy + t * w_v] == 0.0 \
+                    and F[o_vy + t * w_v + nvt - 1] == 0.0:
+                F[o_fa + k] = 0.0
+                F[o_fb + k] = 0.0
+                continue
+            live += 1
             lev = F[o_shl + k]
             kind = I[o_kind + t]
             q = o_par + t * w_par
@@ -284,7 +298,7 @@ def _linear_pieces(I: np.ndarray, F: np.ndarray, nk: int, nb: int) -> int:
             F[o_fa + k] = 1.5 * g1 - 0.5 * g2
             F[o_fb + k] = 1.5 * g2 - 0.5 * g1
         nx = 0
-        for k in range(nk):
+        for k in range(nk if live > 1 else 0):
             for j in range(k + 1, nk):
                 da = F[o_fa + k] - F[o_fa + j]
                 db = F[o_fb + k] - F[o_fb + j]
