@@ -111,3 +111,28 @@ def test_forward_dynamics_allocates_nothing():
     assert "define" in ir and "@llvm.cos.f64" in ir  # the IR is really there
     for allocator in ("NRT_MemInfo_alloc", "NRT_Allocate", "NRT_MemInfo_new"):
         assert allocator not in ir
+
+
+def test_cache_is_written_reused_and_rebuilt_when_damaged(tmp_path, monkeypatch):
+    import uvms.model.model as mm
+
+    monkeypatch.setenv("UVMS_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(mm, "_STRUCTURES", {})
+    key = paper_4dof().key  # from the real cache: same key in any folder
+    name = f"uvms_model_{key}"
+    monkeypatch.delitem(sys.modules, name, raising=False)
+    try:
+        first = paper_4dof()
+        assert not first.structure.from_cache and first.structure.derived_in > 0
+        folder = next(tmp_path.glob("v*/models"))
+        assert {p.suffix for p in folder.iterdir() if p.is_file()} == {".py", ".json", ".pickle"}
+        mm._STRUCTURES.clear()
+        assert paper_4dof().structure.from_cache
+        (folder / f"{name}.json").write_text("{not json")
+        mm._STRUCTURES.clear()
+        again = paper_4dof()
+        assert not again.structure.from_cache
+        np.testing.assert_array_equal(again.p, first.p)
+        assert again.symbolic().M.shape == (4, 4)
+    finally:
+        sys.modules.pop(name, None)

@@ -150,7 +150,9 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
     if from_cache:
         try:
             meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            # a damaged or foreign file is re-derived rather than trusted
+            from_cache = meta.get("structure") == json.loads(json.dumps(structure))
+        except (OSError, ValueError, AttributeError):
             from_cache = False
     if not from_cache:
         from uvms.model import codegen  # SymPy only when deriving
