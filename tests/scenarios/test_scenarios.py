@@ -133,6 +133,17 @@ def test_file_and_dict_scenarios(tmp_path):
     assert sc2.get("duration") == 1.0 and sc2.get("controller.model") == "full"
 
 
+def test_a_runs_scenario_copy_with_versions_table_loads(tmp_path):
+    """``uvms run`` writes scenario.toml with a [versions] table; Python can reload it."""
+    from uvms.analysis.io import dumps_toml
+
+    d = load("paper-fig10", {"controller.L": 0.002}).to_dict()
+    p = tmp_path / "scenario.toml"
+    p.write_text(dumps_toml({**d, "versions": {"uvms": "0.1.0", "numpy": "2"}}))
+    again = load(str(p)).to_dict()
+    assert again == d and "versions" not in again
+
+
 def test_resolved_dict_holds_only_toml_types():
     def check(obj, path="") -> None:
         if isinstance(obj, dict):

@@ -59,38 +59,6 @@ def check_overrides(items: Sequence[str] | None) -> list[str]:
     return out
 
 
-def scenario_source(scenario: str) -> str | dict[str, Any]:
-    """What to hand the loader for a ``SCENARIO`` argument.
-
-    A ``scenario.toml`` written by ``uvms run`` carries a ``[versions]`` table that is
-    provenance, not part of the scenario; such a file is read here and passed on as a dict
-    without it, so that a run's copy can be run again.  Anything else is passed unchanged
-    (the loader reports unknown names and malformed files).
-
-    Parameters
-    ----------
-    scenario : str
-        Shipped name or TOML path.
-
-    Returns
-    -------
-    str or dict
-    """
-    import tomllib
-
-    path = Path(scenario)
-    if path.suffix == ".toml" and path.is_file():
-        try:
-            raw = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-            return scenario  # let the loader report it with its own message
-        if isinstance(raw.get("versions"), dict):
-            raw.pop("versions")
-            raw.setdefault("name", path.stem)
-            return raw
-    return scenario
-
-
 def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
     """Load, validate and override a scenario without running it.
 
@@ -116,7 +84,7 @@ def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
     load = getattr(scenarios, "load", None)
     if load is None:
         raise UVMSError("scenario loading is not available in this installation")
-    return load(scenario_source(scenario), overrides=list(overrides) or None).to_dict()
+    return load(scenario, overrides=list(overrides) or None).to_dict()
 
 
 class _Progress:
@@ -190,7 +158,7 @@ def simulate(scenario: str, overrides: Sequence[str], label: str = "",
         bar = _Progress(label or scenario, duration, True)
         kwargs["progress"] = bar
     try:
-        return run(scenario_source(scenario), **kwargs)
+        return run(scenario, **kwargs)
     finally:
         if bar is not None:
             bar.close()

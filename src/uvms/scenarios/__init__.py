@@ -221,5 +221,9 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     else:
         raise ConfigError("scenario", f"cannot load a {type(scenario).__name__}",
                           "a name, a path or a dict")
+    # A run's own copy (``scenario.toml`` written by ``uvms run``) carries a
+    # ``[versions]`` table: provenance, not part of the scenario.
+    if isinstance(raw.get("versions"), Mapping):
+        raw.pop("versions")
     apply_overrides(raw, parse_overrides(overrides))
     return Scenario(resolve(raw), source)
