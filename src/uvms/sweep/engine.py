@@ -308,8 +308,7 @@ def run_sweep(
             ex.configure(run_fn)
             ex.start()
             started = True
-            size = batch_size or _auto_batch(probe_time, int(missing.size), ex.n_workers)
-            _drive(driver, ex, iter(missing.tolist()), size, progress, int(missing.size) + 1)
+            _drive(driver, ex, iter(missing.tolist()), batch_size, probe_time, progress, int(missing.size) + 1)
         writer.flush()
     except BaseException:
         writer.flush()  # keep every finished run, whatever stopped us
@@ -330,9 +329,14 @@ def run_sweep(
                         counts=counts, wall=wall, executor=ex.describe(), retried=driver.retried)
 
 
-def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
+def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | None, probe_time: float,
            progress: bool, total: int) -> None:
-    """Keep the executor busy until every pending run has a row."""
+    """Keep the executor busy until every pending run has a row.
+
+    Without ``fixed_batch``, the batch size follows the mean wall time of the runs
+    finished by the workers (the probe run's at first, which may include loading
+    compiled code: an underestimate of the batch size, corrected by the first results).
+    """
     from tqdm import tqdm
 
     spec = driver.spec
@@ -341,6 +345,9 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
     bar = tqdm(total=total, initial=driver.ran, unit="run", disable=not progress, file=sys.stderr,
                smoothing=0.1, dynamic_ncols=True)
     exhausted = False
+    timed_sum, timed_n = 0.0, 0  # the probe's time may include loading code: not averaged in
+    remaining = total
+    batch_size = fixed_batch or _auto_batch(probe_time, remaining, ex.n_workers)
     try:
         while True:
             while len(in_flight) < window:
@@ -399,6 +406,14 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], batch_size: int,
                         driver.error_rows(plans, f"{type(exc).__name__}: {exc}"[:500])
                     continue
                 driver.accept(plans, results)
+                remaining -= len(results)
+                if fixed_batch is None:
+                    for row, _ in results:
+                        if math.isfinite(row.get("time", math.nan)):
+                            timed_sum += row["time"]
+                            timed_n += 1
+                    if timed_n:
+                        batch_size = _auto_batch(timed_sum / timed_n, remaining, ex.n_workers)
             if ex.broken:
                 # Every future of a broken pool fails; collect them now and start afresh.
                 from concurrent.futures.process import BrokenProcessPool

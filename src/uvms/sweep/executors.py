@@ -164,10 +164,20 @@ class DaskExecutor:
             except (OSError, TimeoutError) as exc:
                 raise ConfigError("--scheduler", f"cannot connect to {self.scheduler}: {exc}") from None
         else:
-            self._cluster = LocalCluster(
-                n_workers=int(self.local_workers), threads_per_worker=1, processes=self.processes,
-                host="127.0.0.1", protocol="tcp://", dashboard_address=None, silence_logs=40,
-            )
+            import dask
+
+            # Fork the worker processes from this driver, which has already run one
+            # simulation: they start in a fraction of a second with the compiled code
+            # loaded, where spawned workers re-import everything and reload it (seconds
+            # per worker on a small machine).  Workers Dask restarts later use its default.
+            methods = mp.get_all_start_methods()
+            method = "fork" if ("fork" in methods and self.processes) else dask.config.get(
+                "distributed.worker.multiprocessing-method")
+            with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+                self._cluster = LocalCluster(
+                    n_workers=int(self.local_workers), threads_per_worker=1, processes=self.processes,
+                    host="127.0.0.1", protocol="tcp://", dashboard_address=None, silence_logs=40,
+                )
             self._client = Client(self._cluster)
         info = self._client.scheduler_info()
         threads = sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values())
