@@ -116,10 +116,10 @@ def test_forward_dynamics_allocates_nothing():
 def test_cache_is_written_reused_and_rebuilt_when_damaged(tmp_path, monkeypatch):
     import uvms.model.model as mm
 
+    key = paper_4dof().key  # from the usual cache: the key does not depend on the folder
+    name = f"uvms_model_{key}"
     monkeypatch.setenv("UVMS_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(mm, "_STRUCTURES", {})
-    key = paper_4dof().key  # from the real cache: same key in any folder
-    name = f"uvms_model_{key}"
     monkeypatch.delitem(sys.modules, name, raising=False)
     try:
         first = paper_4dof()
