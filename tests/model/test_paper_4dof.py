@@ -139,6 +139,11 @@ def test_energy_conserved_without_drag():
     T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd)])
     assert T.max() - T.min() > 100.0  # energy really moves between T and u
     assert np.abs(E - E[0]).max() < 1e-7 * np.abs(T).max()
+    # x is a cyclic coordinate: its generalized momentum (M q̇)_x is conserved
+    px = np.array([(m.mass_matrix(a) @ b)[0] for a, b in zip(q, qd)])
+    pz = np.array([(m.mass_matrix(a) @ b)[1] for a, b in zip(q, qd)])
+    assert np.abs(px - px[0]).max() < 1e-7 * np.abs(pz).max()
+    assert np.abs(pz - pz[0]).max() > 1.0  # buoyancy changes the heave momentum
 
 
 def test_energy_never_increases_with_drag():

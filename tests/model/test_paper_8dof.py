@@ -159,6 +159,10 @@ def test_energy_conserved_without_drag_8dof():
     T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd)])
     assert T.max() - T.min() > 10.0
     assert np.abs(E - E[0]).max() < 1e-7 * np.abs(T).max()
+    # x and y are cyclic: their generalized momenta are conserved
+    P = np.array([m.mass_matrix(a) @ b for a, b in zip(q, qd)])
+    assert np.abs(P[:, :2] - P[0, :2]).max() < 1e-7 * np.abs(P).max()
+    assert np.abs(P[:, 2] - P[0, 2]).max() > 1.0  # heave momentum is not conserved
 
 
 def test_drag_dissipates(m8):
