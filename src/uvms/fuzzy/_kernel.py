@@ -43,31 +43,34 @@ __all__ = ["eval_first", "eval_batch"]
 
 
 @njit(cache=True)
-def _fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
-    """Input memberships (inputs clipped to their ranges) and rule firing strengths."""
+def _memberships(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
+    """Input memberships from the analytic terms (inputs clipped to their ranges)."""
     o_mu = I[H_S_MU]
-    if I[MODE] == MODE_SKFUZZY:
-        _kmodes.sk_memberships(unpack(I, F), x)
-    else:
-        o_var = I[H_IN_VAR]
-        o_lo = I[H_IN_LO]
-        o_hi = I[H_IN_HI]
-        o_kind = I[H_IN_KIND]
-        o_par = I[H_IN_PAR]
-        w_par = I[H_IN_PAR + 2]
-        for t in range(I[H_IN_KIND + 1]):
-            v = I[o_var + t]
-            xv = x[v]
-            if xv < F[o_lo + v]:
-                xv = F[o_lo + v]
-            elif xv > F[o_hi + v]:
-                xv = F[o_hi + v]
-            kind = I[o_kind + t]
-            q = o_par + t * w_par
-            if kind == KIND_PWL:
-                F[o_mu + t] = pwl(F, q, xv)
-            else:
-                F[o_mu + t] = mfs(kind, F[q], F[q + 1], F[q + 2], F[q + 3], xv)
+    o_var = I[H_IN_VAR]
+    o_lo = I[H_IN_LO]
+    o_hi = I[H_IN_HI]
+    o_kind = I[H_IN_KIND]
+    o_par = I[H_IN_PAR]
+    w_par = I[H_IN_PAR + 2]
+    for t in range(I[H_IN_KIND + 1]):
+        v = I[o_var + t]
+        xv = x[v]
+        if xv < F[o_lo + v]:
+            xv = F[o_lo + v]
+        elif xv > F[o_hi + v]:
+            xv = F[o_hi + v]
+        kind = I[o_kind + t]
+        q = o_par + t * w_par
+        if kind == KIND_PWL:
+            F[o_mu + t] = pwl(F, q, xv)
+        else:
+            F[o_mu + t] = mfs(kind, F[q], F[q + 1], F[q + 2], F[q + 3], xv)
+
+
+@njit(cache=True)
+def _rules(I: np.ndarray, F: np.ndarray) -> None:
+    """Rule firing strengths (times the rule weights) from the input memberships."""
+    o_mu = I[H_S_MU]
     o_ant = I[H_RULE_ANT]
     o_conn = I[H_RULE_CONN]
     o_w = I[H_RULE_W]
@@ -94,6 +97,16 @@ def _fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
             elif m > acc:
                 acc = m
         F[o_fire + r] = acc * F[o_w + r]
+
+
+@njit(cache=True)
+def _fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
+    """Input memberships and rule firing strengths."""
+    if I[MODE] == MODE_SKFUZZY:
+        _kmodes.sk_memberships(unpack(I, F), x)
+    else:
+        _memberships(I, F, x)
+    _rules(I, F)
 
 
 @njit(cache=True)

@@ -62,7 +62,7 @@ KIND_SINGLETON = 6
 MAX_TOL = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mfs(kind: int, p0: float, p1: float, p2: float, p3: float, x: float) -> float:
     """Membership of ``x`` for every kind except piecewise-linear (scalars only)."""
     if kind == 0:  # triangle (a, b, c), MATLAB trimf
