@@ -165,3 +165,33 @@ def test_data_is_tuple_of_arrays_and_copy_is_independent():
     assert held != 1.5
     assert other.fn(other.data, np.array([0.9])) == 1.5
     assert kern.views().rule_w.tolist() == [1.0]
+
+
+def test_two_outputs_match_single_output_systems():
+    base = paper_fis()
+    k = base.outputs[0]
+    flipped = Variable("g", 0.0, 1.0, tuple(Term(t.name, t.kind, t.params) for t in k.terms))
+    rules = tuple(Rule(r.antecedent, r.consequent + (("g", {"S": "B", "M": "M", "B": "S"}[r.consequent[0][1]]),))
+                  for r in base.rules)
+    two = FIS(base.inputs, (k, flipped), rules)
+    only_g = FIS(base.inputs, (flipped,), tuple(Rule(r.antecedent, (r.consequent[1],)) for r in rules))
+    s = np.linspace(-1, 1, 11)
+    d = np.linspace(-1, 1, 11)[::-1]
+    res = two.evaluate(s, d)
+    assert set(res) == {"k_fuzz", "g"}
+    np.testing.assert_array_equal(res["k_fuzz"], base.evaluate(s, d))
+    np.testing.assert_array_equal(res["g"], only_g.evaluate(s, d))
+    np.testing.assert_array_equal(two.evaluate(s, d, output="g"), res["g"])
+    kern = two.compile()  # the compiled function returns the first output
+    assert kern.fn(kern.data, np.array([s[3], d[3]])) == res["k_fuzz"][3]
+
+
+def test_universes_are_validated_and_comparable():
+    u = {"s": np.linspace(-1, 1, 11), "sdot": np.linspace(-1, 1, 21), "k_fuzz": np.linspace(0, 1, 31)}
+    a = paper_fis(mode="skfuzzy", universes=u)
+    b = paper_fis(mode="skfuzzy", universes={k: list(v) for k, v in u.items()})
+    assert a == b
+    with pytest.raises(ConfigError, match="strictly increasing"):
+        paper_fis(mode="skfuzzy", universes={"s": [0.0, 0.0, 1.0]})
+    with pytest.raises(ConfigError, match="unknown variable 'q'"):
+        paper_fis(mode="skfuzzy", universes={"q": [0.0, 1.0]})

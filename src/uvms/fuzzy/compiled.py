@@ -123,13 +123,10 @@ def _term_row(term: Term, width: int) -> np.ndarray:
 
 
 def _universe(fis: FIS, name: str, lo: float, hi: float) -> np.ndarray:
-    given = None if fis.universes is None else fis.universes.get(name)
+    given = None if fis.universes is None else dict(fis.universes).get(name)
     if given is None:
         return np.linspace(lo, hi, fis.n_samples)
-    u = np.asarray(given, dtype=np.float64).ravel()
-    if u.size < 2 or not np.all(np.isfinite(u)) or np.any(np.diff(u) <= 0):
-        raise ConfigError(f"fis.universes.{name}", "must be >= 2 finite, strictly increasing values")
-    return u
+    return np.asarray(given, dtype=np.float64)
 
 
 def build_data(fis: FIS) -> tuple[np.ndarray, np.ndarray]:

@@ -172,7 +172,8 @@ class FIS:
         Samples of the ``matlab`` mode and of default ``skfuzzy`` universes.
     universes : mapping of str to array, optional
         ``skfuzzy`` mode: the sampled universe of each variable (default:
-        ``n_samples`` points over its range).
+        ``n_samples`` points over its range).  Stored as a sorted tuple of
+        ``(name, samples)`` pairs; not written to files.
     no_fire : {"default", "hold", "raise"}
         What an output is when its aggregated set is empty (no rule fires):
         ``no_fire_value``, the previous output of this FIS object (or
@@ -192,7 +193,7 @@ class FIS:
     defuzzifier: str = "centroid"
     mode: str = "exact"
     n_samples: int = 101
-    universes: Mapping[str, Any] | None = None
+    universes: Mapping[str, Any] | tuple | None = None
     no_fire: str = "default"
     no_fire_value: float | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
@@ -245,9 +246,17 @@ class FIS:
                     if t.kind == "sigmoid":
                         raise ConfigError(f"{o.name}.{t.name}", "a sigmoid has no centre for centre_average")
         if self.universes is not None:
-            for name in self.universes:
+            # stored as a tuple of (name, samples) so that FIS objects compare and hash
+            items = self.universes.items() if isinstance(self.universes, Mapping) else self.universes
+            frozen = []
+            for name, values in items:
                 if name not in names:
                     raise ConfigError("fis.universes", f"unknown variable {name!r}", ", ".join(names))
+                arr = np.asarray(values, dtype=np.float64).ravel()
+                if arr.size < 2 or not np.all(np.isfinite(arr)) or np.any(np.diff(arr) <= 0):
+                    raise ConfigError(f"fis.universes.{name}", "must be >= 2 finite, strictly increasing values")
+                frozen.append((str(name), tuple(float(v) for v in arr)))
+            object.__setattr__(self, "universes", tuple(sorted(frozen)))
 
     def __getstate__(self) -> dict:
         # the compiled kernel (scratch, held state) is not part of the description:
