@@ -82,6 +82,25 @@ def _tree_rss(root: int) -> int:
     return total
 
 
+def _bare_run(m_l: float) -> bool:
+    import uvms
+
+    return bool(uvms.run("paper-fig10", {"plant.m_l": m_l}).diverged)
+
+
+def _bare_pool(runs: int, workers: int) -> float:
+    """Wall time of the same runs through a bare multiprocessing pool (no sweep machinery)."""
+    import multiprocessing as mp
+
+    import numpy as np
+
+    values = np.random.default_rng(0).uniform(15.0, 25.0, runs).tolist()
+    t0 = time.perf_counter()
+    with mp.get_context("fork").Pool(workers) as pool:
+        pool.map(_bare_run, values, chunksize=8)
+    return time.perf_counter() - t0
+
+
 def _fig10_spec(runs: int) -> dict[str, Any]:
     # A Monte Carlo over the payload mass of the paper's proposed-controller study.
     return {"base": "paper-fig10", "seed": 2015,
@@ -95,12 +114,22 @@ def bench_fig10(runs: int, workers: int, dask: bool) -> None:
     t0 = time.perf_counter()
     res = uvms.run("paper-fig10")
     print(f"warm-up: one paper-fig10 run in {time.perf_counter() - t0:.2f} s (compute {res.elapsed * 1e3:.1f} ms)")
+    # Serial reference in this process, same machine state: what perfect parallelism would give.
+    t0 = time.perf_counter()
+    for i in range(20):
+        uvms.run("paper-fig10", {"plant.m_l": 15.0 + 0.5 * i})
+    per_run = (time.perf_counter() - t0) / 20
+    ideal = runs * per_run / workers
+    print(f"serial: {per_run * 1e3:.1f} ms per run -> ideal {runs} runs on {workers} workers: {ideal:.1f} s")
     spec = _fig10_spec(runs)
     with tempfile.TemporaryDirectory() as tmp:
         print(f"load average before: {_loadavg()}")
         s = run_sweep(spec, Path(tmp) / "local", workers=workers)
         print(f"embedded executor, {workers} workers: {runs} runs in {s.wall:.2f} s wall "
-              f"({runs / s.wall:.1f} runs/s) -> target <= 40 s: {'met' if s.wall <= 40 else 'NOT met'}; {s.counts}")
+              f"({runs / s.wall:.1f} runs/s, {ideal / s.wall:.0%} of ideal) -> target <= 40 s: "
+              f"{'met' if s.wall <= 40 else 'NOT met'}; statuses {s.counts}")
+        bare = _bare_pool(runs, workers)
+        print(f"bare multiprocessing.Pool.map of the same {runs} runs: {bare:.2f} s -> sweep/bare {s.wall / bare:.2f}")
         print(f"load average after: {_loadavg()}")
         if not dask:
             return
