@@ -83,18 +83,52 @@ class LocalExecutor:
         )
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> cf.Future:
-        """Submit ``fn(*args)``."""
+        """Submit ``fn(*args)``.
+
+        Parameters
+        ----------
+        fn : callable
+            Module-level function (picklable by reference).
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        concurrent.futures.Future
+        """
         assert self._pool is not None
         return self._pool.submit(fn, *args)
 
     def wait(self, futures: Iterable[cf.Future], timeout: float | None) -> set[cf.Future]:
-        """Return the futures that are done, waiting at most ``timeout`` s for one."""
+        """Return the futures that are done, waiting at most ``timeout`` s for one.
+
+        Parameters
+        ----------
+        futures : iterable of futures
+            Futures of this executor.
+        timeout : float or None
+            Longest wait in seconds (``None``: until one is done).
+
+        Returns
+        -------
+        set
+        """
         done, _ = cf.wait(list(futures), timeout=timeout, return_when=cf.FIRST_COMPLETED)
         return set(done)
 
     @staticmethod
     def lost(exc: BaseException) -> bool:
-        """Whether ``exc`` means a worker process died."""
+        """Whether ``exc`` means a worker process died.
+
+        Parameters
+        ----------
+        exc : BaseException
+            What a future raised.
+
+        Returns
+        -------
+        bool
+        """
         return isinstance(exc, BrokenProcessPool)
 
     @property
@@ -184,11 +218,35 @@ class DaskExecutor:
         self.n_workers = max(1, threads)
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
-        """Submit ``fn(*args)`` as a task (never deduplicated: ``pure=False``)."""
+        """Submit ``fn(*args)`` as a task (never deduplicated: ``pure=False``).
+
+        Parameters
+        ----------
+        fn : callable
+            Module-level function (picklable by reference).
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        distributed.Future
+        """
         return self._client.submit(fn, *args, pure=False)
 
     def wait(self, futures: Iterable[Any], timeout: float | None) -> set[Any]:
-        """Return the futures that are done, waiting at most ``timeout`` s for one."""
+        """Return the futures that are done, waiting at most ``timeout`` s for one.
+
+        Parameters
+        ----------
+        futures : iterable of futures
+            Futures of this executor.
+        timeout : float or None
+            Longest wait in seconds (``None``: until one is done).
+
+        Returns
+        -------
+        set
+        """
         from distributed import wait
         from distributed.client import TimeoutError as DaskTimeout  # type: ignore[attr-defined]
 
@@ -201,7 +259,17 @@ class DaskExecutor:
 
     @staticmethod
     def lost(exc: BaseException) -> bool:
-        """Whether ``exc`` means the task's workers kept dying."""
+        """Whether ``exc`` means the task's workers kept dying.
+
+        Parameters
+        ----------
+        exc : BaseException
+            What a future raised.
+
+        Returns
+        -------
+        bool
+        """
         from distributed.scheduler import KilledWorker
 
         return isinstance(exc, KilledWorker)
