@@ -36,7 +36,7 @@ from uvms.fuzzy._kmf import (  # H_*: header positions of the fields
     H_OUT_VY, H_RULE_ANT, H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_BP, H_S_FA, H_S_FB, H_S_FIRE,
     H_S_LEV, H_S_MU, H_S_SA, H_S_SB, H_S_SFA, H_S_SFB, H_S_SHLEV, H_S_SHTERM, H_S_U, H_STATE,
     IMP_OP, KIND_PWL, KIND_SINGLETON, MAX_TOL, MODE, MODE_MATLAB, MODE_SKFUZZY, N_IN, N_OUT,
-    N_RULES, OR_OP, POL_DEFAULT, POL_HOLD, POL_RAISE, POLICY, interp0, mfs, pwl, unpack,
+    N_RULES, OR_OP, POL_DEFAULT, POL_HOLD, POL_RAISE, POLICY, mfs, pwl, unpack,
 )
 
 __all__ = ["eval_first", "eval_batch"]

@@ -26,7 +26,6 @@ fuzzylite's ``Discrete`` term does.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -234,21 +233,3 @@ def _pwl_numpy(xs: np.ndarray, ys: np.ndarray, x: np.ndarray) -> np.ndarray:
     y[mid] = y0 + (y1 - y0) * (x[mid] - x0) / (x1 - x0)
     return y
 
-
-def term_peak(term: Term) -> float:
-    """Largest membership value the term reaches (1 except some piecewise-linear terms)."""
-    if term.kind == "piecewise_linear":
-        return max(term.params[1::2])
-    if term.kind == "gaussian2" and term.params[0] > term.params[2]:
-        m1, s1, m2, s2 = term.params
-        # maximum of the product between the two means, found on a fine grid plus refinement
-        xs = np.linspace(m2, m1, 2001)
-        return float(np.max(membership("gaussian2", term.params, xs)))
-    return 1.0
-
-
-def format_number(v: float) -> str:
-    """Shortest text that reads back to exactly the same float (lossless round trips)."""
-    if v == int(v) and abs(v) < 1e15:
-        return str(int(v)) if not (v == 0 and math.copysign(1, v) < 0) else "-0"
-    return repr(float(v))
