@@ -43,10 +43,10 @@ def _raw_ids(folder) -> np.ndarray:
 
 def test_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     spec = tmp_path / "slow.toml"
-    # 120 runs of ~30 ms each, one per task, parts of 4 rows written at least every 0.2 s.
-    spec.write_text('base = "fake"\nseed = 5\n[overrides]\n"fake.sleep" = 0.03\n'
-                    '[grid]\n"controller.L" = { linspace = [0.01, 0.1, 10] }\n'
-                    '[random]\nn = 12\n"plant.m" = { dist = "normal", mean = 1.0, std = 0.1 }\n')
+    # 120 runs of ~50 ms each, one per task, parts of 4 rows written at least every 0.2 s.
+    body = ('[grid]\n"controller.L" = { linspace = [0.01, 0.1, 10] }\n'
+            '[random]\nn = 12\n"plant.m" = { dist = "normal", mean = 1.0, std = 0.1 }\n')
+    spec.write_text('base = "fake"\nseed = 5\n[overrides]\n"fake.sleep" = 0.05\n' + body)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "uvms", "sweep", "run", str(spec), "--out", str(out), "--workers", "2",
            "--batch-size", "1", "--chunk-rows", "4", "--flush-seconds", "0.2", "--no-progress", *FAKE_ARGS]
@@ -75,7 +75,10 @@ def test_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     ids = _raw_ids(out)
     assert sorted(ids) == list(range(120))  # no run missing, none twice
     resumed = read_results(out)
-    reference = sweep(spec, tmp_path / "ref", workers=2, run_fn=FAKE_RUN, loader=None)
+    # Uninterrupted reference (without the sleep, which changes nothing but the time).
+    quick = tmp_path / "quick.toml"
+    quick.write_text('base = "fake"\nseed = 5\n' + body)
+    reference = sweep(quick, tmp_path / "ref", workers=2, run_fn=FAKE_RUN, loader=None)
     pd.testing.assert_frame_equal(comparable(resumed), comparable(reference))
     assert SweepStore(out).manifest()["complete"] is True
 

@@ -48,7 +48,7 @@ def test_rows_match_direct_runs_of_each_plan(tmp_path, fake):
 def test_identical_whatever_worker_count_and_batching(tmp_path, fake):
     spec = stability_spec()
     one = sweep(spec, tmp_path / "a", workers=1, batch_size=7, **fake)
-    two = sweep(spec, tmp_path / "b", workers=2, batch_size=1, chunk_rows=5, **fake)
+    two = sweep(spec, tmp_path / "b", workers=2, batch_size=1, chunk_rows=5, flush_seconds=1e6, **fake)
     three = sweep(spec, tmp_path / "c", workers=2, **fake)
     pd.testing.assert_frame_equal(comparable(one), comparable(two))
     pd.testing.assert_frame_equal(comparable(one), comparable(three))

@@ -190,3 +190,14 @@ def test_distributions_draw_from_the_stated_laws():
     assert lg.min() >= -2 and lg.max() < 2 and abs(lg.mean()) < 4 * (4 / math.sqrt(12)) * se
     freq = {k: c.count(k) / n for k in "abc"}
     assert abs(freq["b"] - 0.5) < 4 * 0.5 * se and abs(freq["a"] - 0.25) < 4 * 0.433 * se
+
+
+def test_base_path_is_relative_to_the_spec_file(tmp_path):
+    (tmp_path / "scen").mkdir()
+    (tmp_path / "scen" / "mine.toml").write_text('name = "mine"\n')
+    spec_file = tmp_path / "sweep.toml"
+    spec_file.write_text('base = "scen/mine.toml"\n')
+    assert load_spec(spec_file).base == str((tmp_path / "scen" / "mine.toml").resolve())
+    spec_file.write_text('base = "scen/other.toml"\n')
+    with pytest.raises(ConfigError, match="base: scenario file not found"):
+        load_spec(spec_file)
