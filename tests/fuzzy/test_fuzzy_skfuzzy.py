@@ -82,11 +82,10 @@ def test_exact_centroid_matches_fine_skfuzzy(seed):
             ref = sk_eval(sim, fis, x)
         except SkEmpty:
             continue
-        # skfuzzy interpolates input memberships linearly on its grid: compare with
-        # our memberships taken the same way only where the terms are linear
+        # scikit-fuzzy samples the output (and interpolates the inputs on their fine
+        # grids); the exact result must agree within its discretisation error
         got = fis.evaluate(*x)
-        tol = 1e-6 if seed < 3 else 2e-6
-        assert abs(got - ref) <= tol, (x, got, ref)
+        assert abs(got - ref) <= 1e-6, (x, got, ref)
         compared += 1
     assert compared >= 3
 
