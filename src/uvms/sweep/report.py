@@ -330,9 +330,14 @@ def _plots(df: pd.DataFrame, ok: pd.DataFrame, metrics: list[str], params: list[
         rows, cols = _panels(len(shown))
         fig, axs = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
         xv = ok[p].to_numpy(dtype=float)
+        finite = xv[np.isfinite(xv)]
+        # Parameters spanning decades (logspace, log-uniform) read better on a log axis.
+        log_x = finite.size > 0 and finite.min() > 0 and finite.max() / finite.min() > 20
         for ax, m in zip(axs.flat, shown):
+            if log_x:
+                ax.set_xscale("log")
             yv = pd.to_numeric(ok[m], errors="coerce").to_numpy(dtype=float)
-            ax.plot(xv, yv, ".", ms=2, alpha=0.4, color="tab:blue", rasterized=True)
+            ax.plot(xv, yv, ".", ms=3, alpha=0.5, color="tab:blue", rasterized=True)
             if p in grid_cols:
                 med = ok.assign(_y=yv).groupby(p)["_y"].median()
                 ax.plot(med.index.to_numpy(dtype=float), med.to_numpy(), "-o", ms=3, color="tab:red", label="median")
