@@ -51,3 +51,18 @@ def test_dask_worker_deaths_are_rescheduled_then_recorded(tmp_path, fake):
         df = sweep(spec, tmp_path / "always", dask_local=2, max_retries=0, **fake)
     assert list(df["status"]) == ["ok", "error"] and list(df["attempts"]) == [1, 2]
     assert df.loc[1, "message"].startswith("worker lost in 2 attempts (last: KilledWorker")
+
+
+def test_cli_dask_local_equals_embedded(tmp_path, capsys):
+    from _sweep_helpers import FAKE_LOAD, FAKE_RUN
+    from uvms.cli import main
+    from uvms.sweep import read_results
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('base = "fake"\nseed = 8\n[grid]\n"controller.L" = [0.01, 0.2]\n'
+                    '"controller.M_bar" = { scale = [1.0, 4.0] }\n[random]\nn = 3\n')
+    args = ["--run-fn", FAKE_RUN, "--loader", FAKE_LOAD]
+    assert main(["sweep", "run", str(spec), "--out", str(tmp_path / "d"), "--dask-local", "2", *args]) == 0
+    assert "on dask, local cluster on 127.0.0.1 (processes), 2 workers" in capsys.readouterr().out
+    assert main(["sweep", "run", str(spec), "--out", str(tmp_path / "l"), "--workers", "2", *args]) == 0
+    pd.testing.assert_frame_equal(comparable(read_results(tmp_path / "d")), comparable(read_results(tmp_path / "l")))
