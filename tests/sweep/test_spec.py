@@ -100,7 +100,13 @@ def test_scenario_keys_and_values_are_checked_by_the_loader():
     assert msg.startswith("overrides: plant.mass: unknown scenario key")
     msg = _err({"base": "fake", "random": {"n": 2, "plant.mass": {"dist": "normal", "mean": 1, "std": 1}}},
                loader=_sweep_fake_run.load)
-    assert msg.startswith("random.plant.mass: plant.mass: unknown scenario key")
+    assert msg.startswith("random.plant.mass.mean: plant.mass: unknown scenario key")
+    msg = _err({"base": "fake", "random": {"n": 2, "controller.L": {"dist": "uniform", "low": -1, "high": 1}}},
+               loader=_sweep_fake_run.load)
+    assert msg.startswith("random.controller.L.low: controller.L: must be > 0")
+    msg = _err({"base": "fake", "random": {"n": 2, "controller.L": {"dist": "choice", "values": [0.1, 0.0]}}},
+               loader=_sweep_fake_run.load)
+    assert msg.startswith("random.controller.L.values[1]: controller.L: must be > 0")
 
 
 def test_scale_without_a_loader_is_refused():

@@ -704,12 +704,19 @@ def _check_with_loader(spec: SweepSpec, loader: Loader, scaled: list[str]) -> Sw
                 loader(spec.base, {**spec.overrides, axis.key: spec._apply(axis.key, v, axis.scale)})
             except ConfigError as exc:
                 raise ConfigError(f"grid.{axis.key}[{i}]", str(exc)) from None
-    if spec.random:
-        # Draws are unbounded for "normal": check the keys and one draw per run 0.
-        plan = spec.plan(0)
-        for dist in spec.random:
+    for dist in spec.random:
+        # Check the values a draw can take: both ends of a range, the mean of a
+        # normal law (unbounded, so no guarantee for its tails), every choice.
+        p = dist.params
+        if dist.dist == "choice":
+            probes = [(f"values[{i}]", v) for i, v in enumerate(p["values"])]
+        elif dist.dist == "normal":
+            probes = [("mean", p["mean"])]
+        else:
+            probes = [("low", p["low"]), ("high", p["high"])]
+        for where, v in probes:
             try:
-                loader(spec.base, {**spec.overrides, dist.key: plan.overrides[dist.key]})
+                loader(spec.base, {**spec.overrides, dist.key: spec._apply(dist.key, v, dist.scale)})
             except ConfigError as exc:
-                raise ConfigError(f"random.{dist.key}", str(exc)) from None
+                raise ConfigError(f"random.{dist.key}.{where}", str(exc)) from None
     return spec
