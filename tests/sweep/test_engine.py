@@ -8,7 +8,7 @@ import pytest
 
 import _sweep_fake_run
 import uvms
-from _sweep_helpers import FAKE_RUN, comparable, stability_spec
+from _sweep_helpers import comparable, stability_spec
 from uvms.errors import ConfigError
 from uvms.sweep import load_spec, read_results, run_sweep, sweep
 from uvms.sweep.store import SweepStore
@@ -134,4 +134,6 @@ def test_bad_options_are_one_line_errors(tmp_path, fake):
         sweep(stability_spec(), tmp_path / "o", run_fn="no_such_module:run", loader=_sweep_fake_run.load)
     with pytest.raises(ConfigError, match="--scheduler: give either"):
         sweep(stability_spec(), tmp_path / "o", scheduler="tcp://127.0.0.1:1", dask_local=1, **fake)
-    assert FAKE_RUN.endswith(":run")
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ConfigError, match="--out: .* is a file, not a folder"):
+        sweep(stability_spec(), tmp_path / "afile", **fake)

@@ -278,6 +278,8 @@ def run_sweep(
     ex = executor or make_executor(workers=workers, scheduler=scheduler, dask_local=dask_local,
                                    dask_processes=dask_processes)
     store = SweepStore(out)
+    if store.folder.exists() and not store.folder.is_dir():
+        raise ConfigError("--out", f"{out} is a file, not a folder")
     digest = spec.digest()
     if store.exists():
         manifest = store.manifest()
@@ -292,8 +294,11 @@ def run_sweep(
     store.clean_temporaries()
     done = store.finished_ids()
     grid_cols = [a.column for a in spec.grid]
-    store.write_manifest(spec.to_dict(), digest, spec.n_runs, spec.param_columns, grid_cols,
-                         complete=False, executor=ex.describe())
+    try:
+        store.write_manifest(spec.to_dict(), digest, spec.n_runs, spec.param_columns, grid_cols,
+                             complete=False, executor=ex.describe())
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot write to {out}: {exc.strerror or exc}") from None
     writer = PartWriter(store, spec.param_columns, chunk_rows=chunk_rows, flush_seconds=flush_seconds)
     driver = _Driver(spec, store, writer, run_fn, max_retries)
     missing = _missing(spec, done)
