@@ -149,3 +149,27 @@ def test_cli_usage_errors(tmp_path, capsys):
     assert "no sweep in" in capsys.readouterr().err
     assert main(["sweep", "frobnicate", str(spec)]) == 2
     assert capsys.readouterr().err.startswith("uvms: error: ACTION: unknown action 'frobnicate'")
+
+
+def test_sigterm_writes_the_buffered_rows(tmp_path):
+    spec = tmp_path / "slow.toml"
+    spec.write_text('base = "fake"\n[overrides]\n"fake.sleep" = 0.05\n[random]\nn = 200\n')
+    out = tmp_path / "out"
+    # Parts only every 1000 rows or 1000 s: without a flush on SIGTERM nothing would be on disk.
+    cmd = [sys.executable, "-m", "uvms", "sweep", "run", str(spec), "--out", str(out), "--workers", "2",
+           "--batch-size", "1", "--chunk-rows", "1000", "--flush-seconds", "1000", "--no-progress", *FAKE_ARGS]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "manifest.json").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # some runs finish, all still buffered
+        assert SweepStore(out).parts() == []
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and "uvms: interrupted" in err
+    ids = _raw_ids(out)
+    assert 0 < len(ids) < 200 and len(np.unique(ids)) == len(ids)

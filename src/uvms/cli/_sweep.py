@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import Any
 
@@ -68,6 +69,10 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=handle)
 
 
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def _split(args: argparse.Namespace) -> tuple[str, str]:
     if args.first in ACTIONS:
         if not args.path:
@@ -119,11 +124,21 @@ def handle(args: argparse.Namespace) -> int:
         return 0
     if not args.out:
         raise ConfigError("--out", "required: the sweep's output folder")
-    summary = run_sweep(
-        path, args.out, run_fn=args.run_fn, loader=_loader(args), workers=args.workers, scheduler=args.scheduler,
-        dask_local=args.dask_local, resume=args.resume, batch_size=args.batch_size,
-        chunk_rows=args.chunk_rows, flush_seconds=args.flush_seconds, max_retries=args.max_retries,
-        progress=not args.no_progress and sys.stderr.isatty(),
-    )
+    # A batch system stops jobs with SIGTERM: turn it into KeyboardInterrupt so that
+    # the rows already computed but still buffered are written before exiting.
+    try:
+        previous = signal.signal(signal.SIGTERM, _interrupt)
+    except ValueError:  # not the main thread (embedded use): leave signals alone
+        previous = None
+    try:
+        summary = run_sweep(
+            path, args.out, run_fn=args.run_fn, loader=_loader(args), workers=args.workers, scheduler=args.scheduler,
+            dask_local=args.dask_local, resume=args.resume, batch_size=args.batch_size,
+            chunk_rows=args.chunk_rows, flush_seconds=args.flush_seconds, max_retries=args.max_retries,
+            progress=not args.no_progress and sys.stderr.isatty(),
+        )
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     print(summary.line())
     return 0

@@ -199,6 +199,11 @@ def init_worker(run_fn: str | Callable[..., Any] | None = None) -> None:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     _die_with_parent()
+    # A forked worker inherits the driver's handlers; the driver's SIGTERM handler
+    # (flush and exit) means nothing here.
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         resolve_run_fn(run_fn)
     except Exception:  # reported per run by execute_batch instead
