@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -15,7 +16,7 @@ distributed = pytest.importorskip("distributed")
 
 def test_dask_local_cluster_and_existing_scheduler_match_local(tmp_path, fake):
     spec = stability_spec(random={"n": 3, "disturbance.amplitude": {"dist": "normal", "mean": 0.5, "std": 0.2},
-                                  "plant.m": {"dist": "log-uniform", "low": 0.5, "high": 2.0}})
+                                  "plant.m": {"dist": "log-uniform", "low": 0.5, "high": 2.0}}, traces=[3, 20])
     local = sweep(spec, tmp_path / "local", workers=2, **fake)
     # --dask-local N, threads so the test stays quick.
     threads = sweep(spec, tmp_path / "dask-threads", dask_local=2, dask_processes=False, batch_size=2, **fake)
@@ -27,6 +28,10 @@ def test_dask_local_cluster_and_existing_scheduler_match_local(tmp_path, fake):
         remote = sweep(spec, tmp_path / "dask-remote", scheduler=cluster.scheduler_address, **fake)
     pd.testing.assert_frame_equal(comparable(local), comparable(remote))
     assert set(local["status"]) == {"ok", "diverged"}
+    # Traces come back from the workers to the driver, identical too.
+    for run in ("run-0000003.npz", "run-0000020.npz"):
+        with np.load(tmp_path / "local" / "traces" / run) as a, np.load(tmp_path / "dask-remote" / "traces" / run) as b:
+            assert sorted(a.files) == sorted(b.files) and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a.files)
 
 
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path, fake):
