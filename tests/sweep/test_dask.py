@@ -31,7 +31,7 @@ def test_dask_local_cluster_and_existing_scheduler_match_local(tmp_path, fake):
     # Traces come back from the workers to the driver, identical too.
     for run in ("run-0000003.npz", "run-0000020.npz"):
         with np.load(tmp_path / "local" / "traces" / run) as a, np.load(tmp_path / "dask-remote" / "traces" / run) as b:
-            assert sorted(a.files) == sorted(b.files) and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a.files)
+            assert sorted(a.files) == sorted(b.files) and all(np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f") for k in a.files)
 
 
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path, fake):
