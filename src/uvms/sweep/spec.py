@@ -96,7 +96,7 @@ def _plain(value: Any) -> Any:
 def _column_value(value: Any) -> Any:
     """Value stored in the parameter column: scalars as is, containers as JSON text."""
     if isinstance(value, (list, tuple, Mapping)):
-        return json.dumps(_plain(value), separators=(",", ":"))
+        return json.dumps(_plain(value), separators=(",", ":"), default=str)
     return _plain(value)
 
 
@@ -311,7 +311,7 @@ class SweepSpec:
         data = self.to_dict()
         data.pop("name")
         data.pop("description")
-        text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+        text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
         return hashlib.sha256(text.encode()).hexdigest()
 
     # -------------------------------------------------------------- runs

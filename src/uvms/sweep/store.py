@@ -141,7 +141,7 @@ class SweepStore:
             "updated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             **state,
         }
-        _atomic_write_bytes(self.manifest_path, (json.dumps(data, indent=2) + "\n").encode())
+        _atomic_write_bytes(self.manifest_path, (json.dumps(data, indent=2, default=str) + "\n").encode())
 
     def manifest(self) -> dict[str, Any]:
         """The manifest's content."""
