@@ -173,3 +173,23 @@ def test_sigterm_writes_the_buffered_rows(tmp_path):
     assert proc.returncode == 130 and "uvms: interrupted" in err
     ids = _raw_ids(out)
     assert 0 < len(ids) < 200 and len(np.unique(ids)) == len(ids)
+
+
+def test_report_options(tmp_path, capsys):
+    spec = tmp_path / "region.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "1", *FAKE_ARGS]) == 0
+    dest = tmp_path / "rep"
+    assert main(["sweep", "report", str(out), "--metrics", "rmse_*,final_*", "--no-plots", "--report-dir", str(dest),
+                 "--x", "scale:controller.M_bar", "--y", "controller.L"]) == 0
+    stats = pd.read_csv(dest / "stats.csv", index_col="metric")
+    assert list(stats.index) == ["rmse_x", "final_x"]
+    assert not list(dest.glob("*.png"))
+    smap = pd.read_csv(dest / "success.csv", index_col=0)  # rows: L, columns: M_bar scale
+    assert list(smap.index) == [0.01, 0.05, 0.2] and [float(c) for c in smap.columns] == [0.5, 1.0, 4.0]
+    capsys.readouterr()
+    assert main(["sweep", "report", str(out), "--x", "plant.nope"]) == 2
+    assert "--x: not a varied parameter: 'plant.nope'" in capsys.readouterr().err
+    assert main(["sweep", "report", str(out), "--success", "iae_q<1"]) == 2
+    assert "--success: unknown metric 'iae_q'" in capsys.readouterr().err
