@@ -9,7 +9,8 @@ Targets (issue 5), on the 2-core development machine:
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--runs 1000] [--big 100000] [--workers 2] [--skip-dask] [--skip-memory]
+    python benchmarks/bench_sweep.py [--runs 1000] [--big 100000] [--workers 2] [--repeats 2]
+                                     [--skip-dask] [--skip-memory] [--skip-fig10]
 
 Wall times include starting the workers and the parent's probe run; compiled
 code is warmed (and cached on disk) by one run before timing, as it would be by
@@ -107,9 +108,9 @@ def _fig10_spec(runs: int) -> dict[str, Any]:
             "random": {"n": runs, "plant.m_l": {"dist": "uniform", "low": 15.0, "high": 25.0}}}
 
 
-def bench_fig10(runs: int, workers: int, dask: bool) -> None:
+def bench_fig10(runs: int, workers: int, dask: bool, repeats: int) -> None:
     import uvms
-    from uvms.sweep import run_sweep
+    from uvms.sweep import read_results, run_sweep
 
     t0 = time.perf_counter()
     res = uvms.run("paper-fig10")
@@ -122,37 +123,44 @@ def bench_fig10(runs: int, workers: int, dask: bool) -> None:
     ideal = runs * per_run / workers
     print(f"serial: {per_run * 1e3:.1f} ms per run -> ideal {runs} runs on {workers} workers: {ideal:.1f} s")
     spec = _fig10_spec(runs)
+    # The machine is shared: interleave the executors and keep each one's best time,
+    # so that a burst of someone else's load does not decide the comparison.
+    walls: dict[str, list[float]] = {"embedded": [], "bare": [], "dask-local": []}
+    counts: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        print(f"load average before: {_loadavg()}")
-        s = run_sweep(spec, Path(tmp) / "local", workers=workers)
-        print(f"embedded executor, {workers} workers: {runs} runs in {s.wall:.2f} s wall "
-              f"({runs / s.wall:.1f} runs/s, {ideal / s.wall:.0%} of ideal) -> target <= 40 s: "
-              f"{'met' if s.wall <= 40 else 'NOT met'}; statuses {s.counts}")
-        bare = _bare_pool(runs, workers)
-        print(f"bare multiprocessing.Pool.map of the same {runs} runs: {bare:.2f} s -> sweep/bare {s.wall / bare:.2f}")
-        print(f"load average after: {_loadavg()}")
+        for rep in range(repeats):
+            print(f"round {rep + 1}: load average {_loadavg()}")
+            s = run_sweep(spec, Path(tmp) / f"local{rep}", workers=workers)
+            walls["embedded"].append(s.wall)
+            counts = s.counts
+            walls["bare"].append(_bare_pool(runs, workers))
+            if dask:
+                walls["dask-local"].append(run_sweep(spec, Path(tmp) / f"dask{rep}", dask_local=workers).wall)
+            print("  " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in walls.items() if v))
+        best = {k: min(v) for k, v in walls.items() if v}
+        emb = best["embedded"]
+        print(f"embedded executor, {workers} workers: {runs} runs in {emb:.2f} s wall (best of {repeats}; "
+              f"{runs / emb:.1f} runs/s, {ideal / emb:.0%} of ideal) -> target <= 40 s: "
+              f"{'met' if emb <= 40 else 'NOT met'}; statuses {counts}")
+        print(f"bare multiprocessing.Pool.map of the same runs: {best['bare']:.2f} s -> sweep/bare {emb / best['bare']:.2f}")
         if not dask:
             return
+        d = best["dask-local"]
+        print(f"dask --dask-local {workers} (cluster start included): {d:.2f} s wall (best of {repeats}), "
+              f"ratio to embedded {d / emb:.2f} -> target <= 1.25: {'met' if d <= 1.25 * emb else 'NOT met'}")
         from distributed import LocalCluster
 
         t0 = time.perf_counter()
-        d = run_sweep(spec, Path(tmp) / "dask", dask_local=workers)
-        print(f"dask --dask-local {workers} (cluster start included): {d.wall:.2f} s wall, "
-              f"ratio to embedded {d.wall / s.wall:.2f} -> target <= 1.25: {'met' if d.wall <= 1.25 * s.wall else 'NOT met'}")
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                           dashboard_address=None, silence_logs=40) as cluster:
-            t1 = time.perf_counter()
-            e = run_sweep(spec, Path(tmp) / "dask2", scheduler=cluster.scheduler_address)
-            print(f"dask --scheduler (running cluster): {e.wall:.2f} s wall "
-                  f"(+{t1 - t0 - d.wall:.1f} s cluster start not counted), ratio to embedded {e.wall / s.wall:.2f}")
-        import pandas as pd
-
-        from uvms.sweep import read_results
-
-        a = read_results(Path(tmp) / "local").drop(columns=["time", "elapsed"])
-        b = read_results(Path(tmp) / "dask").drop(columns=["time", "elapsed"])
-        print(f"embedded and dask tables identical: {a.equals(b)} ({len(a)} rows)")
-        del pd
+            start = time.perf_counter() - t0
+            e = run_sweep(spec, Path(tmp) / "existing", scheduler=cluster.scheduler_address)
+            print(f"dask --scheduler on a fresh (spawned, cold) cluster: {e.wall:.2f} s wall "
+                  f"(+{start:.1f} s cluster start not counted), ratio to embedded {e.wall / emb:.2f}")
+        a = read_results(Path(tmp) / "local0").drop(columns=["time", "elapsed"])
+        b = read_results(Path(tmp) / "dask0").drop(columns=["time", "elapsed"])
+        c = read_results(Path(tmp) / "existing").drop(columns=["time", "elapsed"])
+        print(f"embedded and dask tables identical: {a.equals(b) and a.equals(c)} ({len(a)} rows)")
         print(f"load average after: {_loadavg()}")
 
 
@@ -194,10 +202,11 @@ def main() -> None:
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--skip-memory", action="store_true")
     parser.add_argument("--skip-fig10", action="store_true")
+    parser.add_argument("--repeats", type=int, default=2, help="interleaved rounds of each executor (best kept)")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, load average {_loadavg()}")
     if not args.skip_fig10:
-        bench_fig10(args.runs, args.workers, not args.skip_dask)
+        bench_fig10(args.runs, args.workers, not args.skip_dask, max(1, args.repeats))
     if not args.skip_memory:
         bench_memory(args.big, args.workers)
 
