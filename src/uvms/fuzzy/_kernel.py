@@ -28,10 +28,10 @@ import math
 import numpy as np
 from numba import njit
 
-from uvms.fuzzy import _kmodes
+from uvms.fuzzy import _kfast, _kmodes
 from uvms.fuzzy._kmf import (  # H_*: header positions of the fields
     AGG_OP, AND_OP, DEF_BISECTOR, DEF_CAVG, DEF_CENTROID, DEF_LOM, DEF_SOM, DEFUZZ,
-    H_HAS_STATE, H_IN_HI, H_IN_KIND, H_IN_LO, H_IN_PAR, H_IN_VAR, H_NOFIRE_VAL, H_OUT_CENTRE,
+    H_FAST_I, H_HAS_STATE, H_IN_HI, H_IN_KIND, H_IN_LO, H_IN_PAR, H_IN_VAR, H_NOFIRE_VAL, H_OUT_CENTRE,
     H_OUT_FIRST, H_OUT_HI, H_OUT_KIND, H_OUT_LINEAR, H_OUT_LO, H_OUT_NV, H_OUT_PAR, H_OUT_VX,
     H_OUT_VY, H_RULE_ANT, H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_BP, H_S_FA, H_S_FB, H_S_FIRE,
     H_S_LEV, H_S_MU, H_S_SA, H_S_SB, H_S_SFA, H_S_SFB, H_S_SHLEV, H_S_SHTERM, H_S_U, H_STATE,
@@ -465,6 +465,9 @@ def _centre_average(I: np.ndarray, F: np.ndarray, o: int) -> float:
 @njit(cache=True)
 def _output(I: np.ndarray, F: np.ndarray, o: int) -> float:
     """Defuzzified output ``o`` from the firing strengths; NaN when the set is empty."""
+    fi = I[H_FAST_I]
+    if I[fi + I[fi + _kfast.FI_FLAGS] + o] == 1:
+        return _kfast.fast_centroid(I, F, o)
     dz = I[DEFUZZ]
     mode = I[MODE]
     if dz == DEF_CAVG:
@@ -506,7 +509,7 @@ def _policy(I: np.ndarray, F: np.ndarray, o: int, v: float) -> float:
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")  # numpy: the inlined fast lane divides unchecked
 def eval_first(data: tuple, x: np.ndarray) -> float:
     """Compiled evaluation of the first output at inputs ``x`` (allocation-free).
 
@@ -515,14 +518,21 @@ def eval_first(data: tuple, x: np.ndarray) -> float:
     """
     I = data[0]
     F = data[1]
-    _fire(I, F, x)
-    v = _policy(I, F, 0, _output(I, F, 0))
+    fi = I[H_FAST_I]
+    if I[fi + I[fi + _kfast.FI_FLAGS]] == 1:
+        # fast lane inlined here: each call of a function taking arrays costs
+        # reference counting, comparable to the whole fast evaluation
+        _kfast.fast_fire(I, F, x)
+        v = _kfast.fast_policy(I, F, 0, _kfast.fast_centroid(I, F, 0))
+    else:
+        _fire(I, F, x)
+        v = _policy(I, F, 0, _output(I, F, 0))
     if v != v and I[POLICY] == POL_RAISE:
         raise ValueError("fuzzy: no rule fired (empty output set) and no_fire='raise'")
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def eval_batch(data: tuple, xs: np.ndarray, out: np.ndarray) -> None:
     """Evaluate every row of ``xs`` (N, n_in) in order into ``out`` (N, n_out).
 
@@ -533,7 +543,17 @@ def eval_batch(data: tuple, xs: np.ndarray, out: np.ndarray) -> None:
     I = data[0]
     F = data[1]
     n_out = I[N_OUT]
+    fi = I[H_FAST_I]
+    if n_out == 1 and I[fi + I[fi + _kfast.FI_FLAGS]] == 1:
+        for i in range(xs.shape[0]):
+            _kfast.fast_fire(I, F, xs[i])
+            out[i, 0] = _kfast.fast_policy(I, F, 0, _kfast.fast_centroid(I, F, 0))
+        return
+    fire_fast = I[fi + _kfast.FI_FIRE_FAST] == 1
     for i in range(xs.shape[0]):
-        _fire(I, F, xs[i])
+        if fire_fast:
+            _kfast.fast_fire(I, F, xs[i])
+        else:
+            _fire(I, F, xs[i])
         for o in range(n_out):
             out[i, o] = _policy(I, F, o, _output(I, F, o))

@@ -29,6 +29,7 @@ FISData = namedtuple(
         "s_bp", "s_sa", "s_sb", "s_sfa", "s_sfb", "s_stack",
         "sk_in_u", "sk_in_off", "sk_in_mf", "sk_out_u", "sk_out_off", "sk_out_mf",
         "s_u", "s_m",
+        "fast_i", "fast_f",  # tables and scratch of the fast lane (uvms.fuzzy._kfast)
     ],
 )
 FISData.__doc__ = "Views of a compiled FIS's arrays (parameters, rules, options, scratch, state)."
@@ -36,7 +37,7 @@ FISData.__doc__ = "Views of a compiled FIS's arrays (parameters, rules, options,
 #: fields stored in the int64 array ``I`` (the rest live in the float64 array ``F``)
 INT_FIELDS = frozenset({
     "iopt", "in_var", "in_kind", "out_first", "out_kind", "out_linear", "out_nv", "out_ref",
-    "rule_ant", "rule_conn", "rule_cons", "s_shterm", "sk_in_off", "sk_out_off",
+    "rule_ant", "rule_conn", "rule_cons", "s_shterm", "sk_in_off", "sk_out_off", "fast_i",
 })
 #: 2-D fields (rows, cols); the others are 1-D
 TWO_D_FIELDS = frozenset({
@@ -244,4 +245,6 @@ def unpack(I: np.ndarray, F: np.ndarray) -> FISData:
         _v2(F, I, 137),  # sk_out_mf
         _v1(F, I, 140),  # s_u
         _v1(F, I, 143),  # s_m
+        _v1(I, I, 146),  # fast_i
+        _v1(F, I, 149),  # fast_f
     )

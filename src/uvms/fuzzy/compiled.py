@@ -129,8 +129,92 @@ def _universe(fis: FIS, name: str, lo: float, hi: float) -> np.ndarray:
     return np.asarray(given, dtype=np.float64)
 
 
-def build_data(fis: FIS) -> tuple[np.ndarray, np.ndarray]:
-    """Lower ``fis`` to the kernel's arrays (see :class:`uvms.fuzzy._kernel.FISData`)."""
+def _one_sided(xs: tuple[float, ...], ys: tuple[float, ...], a: float, b: float) -> tuple[float, float]:
+    """Values at ``a`` and ``b`` of the linear piece of a term on ``[a, b]``.
+
+    ``[a, b]`` lies between consecutive points of a set containing every vertex,
+    so the term is one linear function on it (the values are one-sided limits:
+    a vertical edge at ``a`` or ``b`` does not leak in).  Outside its vertices a
+    term keeps its end values.
+    """
+    if b <= xs[0]:
+        return ys[0], ys[0]
+    if a >= xs[-1]:
+        return ys[-1], ys[-1]
+    for j in range(len(xs) - 1):
+        x0, x1 = xs[j], xs[j + 1]
+        if x0 <= a and b <= x1 and x0 < x1:
+            s = (ys[j + 1] - ys[j]) / (x1 - x0)
+            ya = ys[j] if a == x0 else ys[j] + s * (a - x0)
+            yb = ys[j + 1] if b == x1 else ys[j] + s * (b - x0)
+            return ya, yb
+    raise AssertionError("interval not inside one linear piece")
+
+
+def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Tables of the fast lane (:mod:`uvms.fuzzy._kfast`) as ``(fast_i, fast_f)``.
+
+    An output takes the fast lane when the mode is ``exact``, the defuzzifier
+    ``centroid``, the aggregation ``max`` and all its terms piecewise linear;
+    ``enable=False`` sends every output through the general path (tests compare
+    the two).
+    """
+    n_out = len(fis.outputs)
+    eligible = (enable and fis.mode == "exact" and fis.defuzzifier == "centroid"
+                and fis.aggregation == "max")
+    flags, iv_out, ent_first, ents = [], [0], [0], []
+    iva, ivb, ya, yb = [], [], [], []
+    n_max = 1
+    first = 0
+    for v in fis.outputs:
+        fast = eligible and all(t.is_linear for t in v.terms)
+        flags.append(1 if fast else 0)
+        if fast:
+            verts = [tuple(map(float, t.vertices()[0])) for t in v.terms]
+            pts = sorted({v.low, v.high} | {x for xs in verts for x in xs if v.low < x < v.high})
+            for a, b in zip(pts[:-1], pts[1:]):
+                iva.append(a)
+                ivb.append(b)
+                for j, t in enumerate(v.terms):
+                    txs, tys = t.vertices()
+                    fa, fb = _one_sided(tuple(map(float, txs)), tuple(map(float, tys)), a, b)
+                    if fa != 0.0 or fb != 0.0:  # terms identically zero here add nothing
+                        ents.append(first + j)
+                        ya.append(fa)
+                        yb.append(fb)
+                n_max = max(n_max, len(ents) - ent_first[-1])
+                ent_first.append(len(ents))
+        iv_out.append(len(iva))
+        first += len(v.terms)
+    n_t = 2 + n_max * n_max + n_max * (n_max - 1) // 2  # ends, clip and pairwise crossings
+    from uvms.fuzzy import _kfast as KF
+
+    hdr_i = KF.FI_HDR
+    fi = np.zeros(hdr_i, dtype=np.int64)
+    fi[KF.FI_PROD] = 1 if fis.implication == "prod" else 0
+    fi[KF.FI_FIRE_FAST] = 1 if enable and fis.mode != "skfuzzy" else 0
+    ints = [np.asarray(flags, np.int64), np.asarray(iv_out, np.int64), np.asarray(ent_first, np.int64),
+            np.asarray(ents, np.int64)]
+    off = hdr_i
+    for key, arr in zip((KF.FI_FLAGS, KF.FI_IVOUT, KF.FI_ENTFIRST, KF.FI_ENT), ints):
+        fi[key] = off
+        off += arr.size
+    floats = [np.asarray(iva), np.asarray(ivb), np.asarray(ya), np.asarray(yb),
+              np.zeros(n_max), np.zeros(n_max), np.zeros(n_max), np.zeros(n_t)]
+    foff = 0
+    for key, arr in zip((KF.FF_IVA, KF.FF_IVB, KF.FF_YA, KF.FF_YB, KF.FF_SYA, KF.FF_SYB, KF.FF_SC, KF.FF_ST),
+                        floats):
+        fi[key] = foff
+        foff += arr.size
+    return (np.concatenate([fi] + ints),
+            np.concatenate([np.asarray(a, dtype=np.float64).ravel() for a in floats]))
+
+
+def build_data(fis: FIS, fast: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Lower ``fis`` to the kernel's arrays (see :class:`uvms.fuzzy._kernel.FISData`).
+
+    ``fast=False`` disables the fast lane (:func:`fast_tables`), for tests.
+    """
     n_in, n_out, n_rules = len(fis.inputs), len(fis.outputs), len(fis.rules)
     in_terms = [(i, t) for i, v in enumerate(fis.inputs) for t in v.terms]
     out_terms = [(o, t) for o, v in enumerate(fis.outputs) for t in v.terms]
@@ -212,6 +296,7 @@ def build_data(fis: FIS) -> tuple[np.ndarray, np.ndarray]:
         in_hi = np.array([u[-1] for u in in_u])
     n_buf = max(umax_out * (1 + T_out), n_shapes * n_shapes + 2)
 
+    fast_i, fast_f = fast_tables(fis, fast)
     nofire = np.array(
         [0.5 * (v.low + v.high) if fis.no_fire_value is None else fis.no_fire_value for v in fis.outputs]
     )
@@ -277,6 +362,8 @@ def build_data(fis: FIS) -> tuple[np.ndarray, np.ndarray]:
         sk_out_mf=sk_out_mf,
         s_u=np.zeros(n_buf),
         s_m=np.zeros(n_buf),
+        fast_i=fast_i,
+        fast_f=fast_f,
     ))
 
 

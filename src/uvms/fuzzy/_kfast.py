@@ -1,0 +1,267 @@
+"""Fast lane of the compiled kernel: exact centroid of piecewise-linear outputs (Numba).
+
+Applies to an output whose terms are all piecewise linear (triangle, trapezoid,
+piecewise_linear), with ``max`` aggregation, ``min`` or ``prod`` implication,
+the ``centroid`` defuzzifier and the ``exact`` mode -- the paper's system and
+the common case of control engineering.  It computes the same integral as the
+general path (:func:`uvms.fuzzy._kernel._breakpoints` and friends) with less
+work per call, by moving everything static to compile time:
+
+1. **Rule reduction.**  With max aggregation and a monotone implication, the
+   aggregated set is ``max_j g_j(x)`` over the *output terms* ``j``, with
+   ``g_j = min(T_j, c_j)`` (or ``c_j T_j``) and ``c_j`` the largest firing
+   strength of the rules concluding ``j``.  The work depends on the number of
+   output terms, not rules.
+2. **Static intervals.**  The sorted union of every term's vertices (and the
+   range ends) is fixed when the FIS is compiled.  Inside one such interval
+   every term is a single linear function, stored as its one-sided end values
+   ``(ya, yb)`` -- so vertical edges are exact by construction -- and only the
+   terms not identically zero there are listed.
+3. **Dynamic crossings only.**  Inside an interval, ``max_j g_j`` is linear
+   between the points where some ``T_j`` meets some clip level ``c_k`` or two
+   terms meet (for ``prod``: two scaled terms meet).  Those few points (from
+   the 2-3 terms overlapping a typical interval) are sorted by insertion and
+   area and moment are summed in closed form per linear piece.
+
+The tables live in the ``fast_i``/``fast_f`` fields of the packed data (built by
+:func:`uvms.fuzzy.compiled.fast_tables`); the scratch space is part of
+``fast_f``, so nothing allocates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from uvms.fuzzy._kmf import (
+    AND_OP, H_FAST_F, H_FAST_I, H_HAS_STATE, H_NOFIRE_VAL, H_STATE, POL_DEFAULT, POL_HOLD, POLICY, H_IN_HI, H_IN_KIND, H_IN_LO, H_IN_PAR, H_IN_VAR, H_RULE_ANT,
+    H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_FIRE, H_S_LEV, H_S_MU, KIND_PWL, N_IN, N_OUT,
+    N_RULES, OR_OP, mfs, pwl,
+)
+
+# layout of the header of fast_i (offsets relative to the start of fast_i)
+FI_FIRE_FAST = 0  # 1: memberships and rules by the fast loop (analytic input terms)
+FI_PROD = 1  # implication: 0 min, 1 prod
+FI_FLAGS = 2  # offset of n_out flags: output o uses the fast lane
+FI_IVOUT = 3  # offset of n_out + 1 interval ranges (per output)
+FI_ENTFIRST = 4  # offset of n_iv + 1 entry ranges (per interval)
+FI_ENT = 5  # offset of the entries' term indices
+# offsets into fast_f (relative to its start), also stored in the header of fast_i
+FF_IVA = 6  # interval left ends
+FF_IVB = 7  # interval right ends
+FF_YA = 8  # entries: term value at the interval's left end (one-sided)
+FF_YB = 9  # entries: ... at its right end
+FF_SYA = 10  # scratch: the active entries' ya, yb and clip level (n_max each)
+FF_SYB = 11
+FF_SC = 12
+FF_ST = 13  # scratch: crossing parameters t in [0, 1]
+FI_HDR = 14
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fast_fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
+    """Input memberships and rule firing strengths; the same values as ``_kernel._fire``.
+
+    Triangles ``(a, b, c)`` are evaluated as trapezoids ``(a, b, b, c)`` (the
+    same MATLAB values and the same divisions), with every candidate value
+    computed first and then selected, so that the random inputs of a control
+    loop cause no branch mispredictions; the other kinds call :func:`mfs`.
+    """
+    o_mu = I[H_S_MU]
+    o_var = I[H_IN_VAR]
+    o_lo = I[H_IN_LO]
+    o_hi = I[H_IN_HI]
+    o_kind = I[H_IN_KIND]
+    o_par = I[H_IN_PAR]
+    w_par = I[H_IN_PAR + 2]
+    for t in range(I[H_IN_KIND + 1]):
+        v = I[o_var + t]
+        xv = x[v]
+        lo = F[o_lo + v]
+        hi = F[o_hi + v]
+        xv = lo if xv < lo else xv
+        xv = hi if xv > hi else xv
+        kind = I[o_kind + t]
+        q = o_par + t * w_par
+        if kind <= 1:  # triangle or trapezoid
+            p0 = F[q]
+            p1 = F[q + 1]
+            p2 = F[q + 1] if kind == 0 else F[q + 2]
+            p3 = F[q + 2] if kind == 0 else F[q + 3]
+            up = (xv - p0) / (p1 - p0)  # unused (maybe inf/NaN) on a vertical edge
+            down = (p3 - xv) / (p3 - p2)
+            y1 = 0.0 if xv < p0 else up
+            y1 = 1.0 if xv >= p1 else y1
+            y2 = 0.0 if xv > p3 else down
+            y2 = 1.0 if xv <= p2 else y2
+            F[o_mu + t] = y1 if y1 < y2 else y2
+        elif kind == KIND_PWL:
+            F[o_mu + t] = pwl(F, q, xv)
+        else:
+            F[o_mu + t] = mfs(kind, F[q], F[q + 1], F[q + 2], F[q + 3], xv)
+    o_ant = I[H_RULE_ANT]
+    o_conn = I[H_RULE_CONN]
+    o_w = I[H_RULE_W]
+    o_fire = I[H_S_FIRE]
+    n_in = I[N_IN]
+    and_prod = I[AND_OP] == 1
+    or_prob = I[OR_OP] == 1
+    for r in range(I[N_RULES]):
+        is_and = I[o_conn + r] == 0
+        acc = 1.0 if is_and else 0.0
+        base = o_ant + r * n_in
+        for i in range(n_in):
+            code = I[base + i]
+            if code == 0:
+                continue
+            m = F[o_mu + code - 1] if code > 0 else 1.0 - F[o_mu - code - 1]
+            if is_and:
+                if and_prod:
+                    acc *= m
+                else:
+                    acc = m if m < acc else acc
+            elif or_prob:
+                acc = acc + m - acc * m
+            else:
+                acc = m if m > acc else acc
+        F[o_fire + r] = acc * F[o_w + r]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
+    """Exact centroid of output ``o`` (fast lane); NaN when the set is empty."""
+    fi = I[H_FAST_I]
+    ff = I[H_FAST_F]
+    prod = I[fi + FI_PROD] == 1
+    o_lev = I[H_S_LEV]
+    o_cons = I[H_RULE_CONS]
+    o_fire = I[H_S_FIRE]
+    n_out = I[N_OUT]
+    iv_out = fi + I[fi + FI_IVOUT]
+    ent_first = fi + I[fi + FI_ENTFIRST]
+    ent = fi + I[fi + FI_ENT]
+    iva = ff + I[fi + FF_IVA]
+    ivb = ff + I[fi + FF_IVB]
+    fya = ff + I[fi + FF_YA]
+    fyb = ff + I[fi + FF_YB]
+    sya = ff + I[fi + FF_SYA]
+    syb = ff + I[fi + FF_SYB]
+    sc = ff + I[fi + FF_SC]
+    st = ff + I[fi + FF_ST]
+    k0 = I[iv_out + o]
+    k1 = I[iv_out + o + 1]
+    # clip levels per output term: the largest firing strength concluding it
+    for e in range(I[ent_first + k0], I[ent_first + k1]):
+        F[o_lev + I[ent + e]] = 0.0
+    for r in range(I[N_RULES]):
+        t = I[o_cons + r * n_out + o]
+        if t >= 0:
+            w = F[o_fire + r]
+            c = F[o_lev + t]
+            F[o_lev + t] = w if w > c else c
+    area = 0.0
+    mom = 0.0
+    for k in range(k0, k1):
+        # the terms alive in this interval, as linear functions with clip levels
+        n = 0
+        for e in range(I[ent_first + k], I[ent_first + k + 1]):
+            c = F[o_lev + I[ent + e]]
+            if c > 0.0:
+                if prod:
+                    F[sya + n] = c * F[fya + e]
+                    F[syb + n] = c * F[fyb + e]
+                    F[sc + n] = np.inf
+                else:
+                    F[sya + n] = F[fya + e]
+                    F[syb + n] = F[fyb + e]
+                    F[sc + n] = c
+                n += 1
+        if n == 0:
+            continue
+        a = F[iva + k]
+        b = F[ivb + k]
+        h = b - a
+        # parameters t in (0, 1) where the maximum may change its linear piece
+        F[st] = 0.0
+        m = 1
+        for j in range(n):
+            ya = F[sya + j]
+            d = F[syb + j] - ya
+            if not prod and d != 0.0:
+                for q in range(n):
+                    tc = (F[sc + q] - ya) / d
+                    if 0.0 < tc < 1.0:
+                        F[st + m] = tc
+                        m += 1
+            for q in range(j + 1, n):
+                da = ya - F[sya + q]
+                db = F[syb + j] - F[syb + q]
+                if da * db < 0.0:
+                    tc = da / (da - db)
+                    if 0.0 < tc < 1.0:
+                        F[st + m] = tc
+                        m += 1
+        for i in range(2, m):  # insertion sort: a handful of points
+            v = F[st + i]
+            j = i - 1
+            while j >= 1 and F[st + j] > v:
+                F[st + j + 1] = F[st + j]
+                j -= 1
+            F[st + j + 1] = v
+        F[st + m] = 1.0
+        # f at t = 0, then piece by piece (f is linear between consecutive points)
+        fa = 0.0
+        for j in range(n):
+            g = F[sya + j]
+            c = F[sc + j]
+            g = g if g < c else c
+            if g > fa:
+                fa = g
+        xa = a
+        for i in range(1, m + 1):
+            tb = F[st + i]
+            if i == m:
+                xb = b
+                fb = 0.0
+                for j in range(n):
+                    g = F[syb + j]
+                    c = F[sc + j]
+                    g = g if g < c else c
+                    if g > fb:
+                        fb = g
+            else:
+                xb = a + h * tb
+                fb = 0.0
+                for j in range(n):
+                    ya = F[sya + j]
+                    g = ya + (F[syb + j] - ya) * tb
+                    c = F[sc + j]
+                    g = g if g < c else c
+                    if g > fb:
+                        fb = g
+            w = xb - xa
+            if w > 0.0:
+                area += 0.5 * w * (fa + fb)
+                mom += w * (fa * (2.0 * xa + xb) + fb * (xa + 2.0 * xb))
+            xa = xb
+            fa = fb
+    if area <= 0.0:
+        return np.nan
+    return mom / (6.0 * area)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fast_policy(I: np.ndarray, F: np.ndarray, o: int, v: float) -> float:
+    """The no-fire policy (inlined twin of ``_kernel._policy``): NaN in, policy value out."""
+    pol = I[POLICY]
+    if v != v:
+        if pol == POL_DEFAULT:
+            v = F[I[H_NOFIRE_VAL] + o]
+        elif pol == POL_HOLD:
+            v = F[I[H_STATE] + o] if F[I[H_HAS_STATE] + o] > 0.0 else F[I[H_NOFIRE_VAL] + o]
+        else:
+            return v
+    if pol == POL_HOLD:
+        F[I[H_STATE] + o] = v
+        F[I[H_HAS_STATE] + o] = 1.0
+    return v
