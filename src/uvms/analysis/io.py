@@ -29,8 +29,7 @@ import platform
 import re
 import tempfile
 import tomllib
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from uvms.errors import ConfigError, FileFormatError
+from uvms.fileio import atomic_path, write_bytes_atomic, write_text_atomic  # noqa: F401
 
 TIMESERIES = "timeseries.csv"
 METRICS = "metrics.json"
@@ -131,74 +131,7 @@ class RunData:
         return str(self.scenario.get("name") or (self.path.name if self.path else "run"))
 
 
-# --------------------------------------------------------------------------- atomic files
-@contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success move it onto ``path``.
-
-    On an exception the temporary file is removed and ``path`` is untouched.
-
-    Parameters
-    ----------
-    path : path-like
-        Final destination; its folder must exist.
-    """
-    dest = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        yield tmp_path
-        # mkstemp creates the file 0600; give it the permissions a plain open() would.
-        os.chmod(tmp_path, 0o666 & ~_umask())
-        os.replace(tmp_path, dest)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically and return the path.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination (its folder must exist).
-    text : str
-        Contents.
-
-    Returns
-    -------
-    Path
-    """
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
-
-
-def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically and return the path.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination (its folder must exist).
-    data : bytes
-        Contents.
-
-    Returns
-    -------
-    Path
-    """
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data)
-    return Path(path)
+# Atomic writers live in uvms.fileio; re-exported here for existing callers.
 
 
 def prepare_out_dir(out_dir: str | os.PathLike[str], option: str = "--out") -> Path:

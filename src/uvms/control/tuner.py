@@ -134,11 +134,11 @@ def surface_table(fis: Any, points: int = 401) -> SurfaceTable:
     SurfaceTable
     """
     import hashlib
-    import os
+    import io
     import pickle
-    import tempfile
 
     from uvms.cache import cache_dir
+    from uvms.fileio import write_bytes_atomic
 
     key = hashlib.sha256(pickle.dumps((fis, points))).hexdigest()[:20]
     path = cache_dir("fuzzy-tables") / f"surface_{key}.npy"
@@ -148,10 +148,9 @@ def surface_table(fis: Any, points: int = 401) -> SurfaceTable:
         grid = np.linspace(-1.0, 1.0, points)
         S, SD = np.meshgrid(grid, grid, indexing="ij")
         values = np.ascontiguousarray(np.asarray(fis.evaluate(S, SD), dtype=np.float64))
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npy")
-        with os.fdopen(fd, "wb") as fh:
-            np.save(fh, values)
-        os.replace(tmp, path)
+        buf = io.BytesIO()
+        np.save(buf, values)
+        write_bytes_atomic(path, buf.getvalue())
     step = 2.0 / (points - 1)
     return SurfaceTable(table_eval, (values, as_array([-1.0, -1.0]), as_array([step, step])))
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
-import os
 import sys
-import tempfile
 from pathlib import Path
 from types import ModuleType
+
+from uvms.fileio import write_text_atomic
 
 #: Bump when the generated code changes shape, so old cache files are ignored.
 CODEGEN_VERSION = 4
@@ -34,15 +34,7 @@ def write_atomic(path: Path, text: str) -> None:
     text : str
         Content.
     """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_text_atomic(path, text)
 
 
 def import_generated(path: Path, module_name: str) -> ModuleType:

@@ -12,9 +12,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import pickle
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -24,6 +22,7 @@ import numpy as np
 
 from uvms.cache import cache_dir
 from uvms.errors import ConfigError
+from uvms.fileio import write_bytes_atomic
 from uvms.model import _files
 from uvms.validation import check_state
 
@@ -180,15 +179,7 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
 
 def _write_pickle(path: Path, obj: Any) -> None:
     """Pickle ``obj`` to ``path`` atomically (temporary file + ``os.replace``)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(obj, fh)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_bytes_atomic(path, pickle.dumps(obj))
 
 
 class Model:

@@ -19,13 +19,12 @@ import functools
 import hashlib
 import importlib.util
 import inspect
-import os
 import sys
-import tempfile
 from collections.abc import Callable
 from types import ModuleType
 
 from uvms.cache import cache_dir
+from uvms.fileio import write_text_atomic
 from uvms.sim.expr import eval_program
 from uvms.sim.helpers import disturbance, reference
 
@@ -246,10 +245,7 @@ def loop_module(functions: dict[str, Callable | None], needs_model: bool,
     folder = cache_dir("sim")
     path = folder / f"uvms_simloop_{key}.py"
     if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(source)
-        os.replace(tmp, path)
+        write_text_atomic(path, source)
     name = f"uvms_simloop_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
