@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from uvms.errors import ConfigError
+from uvms.fileio import atomic_path, write_text_atomic
 from uvms.sweep.store import FIXED_COLUMNS, SweepStore, read_manifest
 
 __all__ = ["metric_stats", "make_report", "parse_success", "success_mask", "Report"]
@@ -190,16 +191,9 @@ def _markdown_table(stats: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _save_fig(fig: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    fig.savefig(tmp, format="png", dpi=110)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
 
 
 def _is_numeric(series: pd.Series) -> bool:
@@ -273,12 +267,11 @@ def make_report(
     stats = metric_stats(ok, chosen)
     counts = {str(k): int(v) for k, v in df["status"].value_counts().items()} if len(df) else {}
     files: list[Path] = []
-    stats.to_csv(dest / ".stats.csv.tmp")
-    os.replace(dest / ".stats.csv.tmp", dest / "stats.csv")
-    _atomic_text(dest / "stats.md", f"# Sweep statistics\n\n{sum(counts.values())}/{manifest['n_runs']} runs "
+    write_text_atomic(dest / "stats.csv", stats.to_csv())
+    write_text_atomic(dest / "stats.md", f"# Sweep statistics\n\n{sum(counts.values())}/{manifest['n_runs']} runs "
                  f"({', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}); statistics over `ok` runs.\n\n"
                  + _markdown_table(stats))
-    _atomic_text(dest / "status.csv", "status,runs\n" + "".join(f"{k},{v}\n" for k, v in sorted(counts.items())))
+    write_text_atomic(dest / "status.csv", "status,runs\n" + "".join(f"{k},{v}\n" for k, v in sorted(counts.items())))
     files += [dest / "stats.csv", dest / "stats.md", dest / "status.csv"]
     axes = [c for c in (x, y) if c is not None] or grid_cols[:2]
     smap = None
@@ -289,8 +282,7 @@ def make_report(
             smap = table.pivot_table(index=axes[1], columns=axes[0], values="success", aggfunc="mean")
         else:
             smap = table.groupby(axes[0])["success"].mean().to_frame().T
-        smap.to_csv(dest / ".success.csv.tmp")
-        os.replace(dest / ".success.csv.tmp", dest / "success.csv")
+        write_text_atomic(dest / "success.csv", smap.to_csv())
         files.append(dest / "success.csv")
     if plots and len(df):
         files += _plots(df, ok, chosen, params, grid_cols, smap, axes, conditions, dest)

@@ -31,6 +31,7 @@ import pyarrow.parquet as pq
 
 from uvms import __version__
 from uvms.errors import ConfigError, FileFormatError
+from uvms.fileio import atomic_path, write_bytes_atomic
 
 __all__ = ["SweepStore", "read_results", "read_manifest"]
 
@@ -38,15 +39,6 @@ MANIFEST = "manifest.json"
 PART_RE = re.compile(r"^part-(\d{5,})\.parquet$")
 #: Leading columns of the table, in this order.
 FIXED_COLUMNS = ("run_id", "status", "message", "seed", "attempts", "time", "elapsed")
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
@@ -141,7 +133,7 @@ class SweepStore:
             "updated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             **state,
         }
-        _atomic_write_bytes(self.manifest_path, (json.dumps(data, indent=2, default=str) + "\n").encode())
+        write_bytes_atomic(self.manifest_path, (json.dumps(data, indent=2, default=str) + "\n").encode())
 
     def manifest(self) -> dict[str, Any]:
         """The manifest's content."""
@@ -239,9 +231,8 @@ class SweepStore:
                 arrays[col] = pa.array(values)
         table = pa.table(arrays)
         path = self.folder / f"part-{number:05d}.parquet"
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            pq.write_table(table, tmp)
         return path
 
     def write_trace(self, run_id: int, arrays: dict[str, np.ndarray]) -> Path:
@@ -261,10 +252,8 @@ class SweepStore:
         folder = self.folder / "traces"
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"run-{int(run_id):07d}.npz"
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as fh:
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
-        os.replace(tmp, path)
         return path
 
 
