@@ -83,10 +83,15 @@ def _tree_rss(root: int) -> int:
     return total
 
 
+#: Base scenario of the throughput benchmark (``--base``); a module global so that the
+#: bare pool's forked workers see it.
+BASE = "paper-fig10"
+
+
 def _bare_run(m_l: float) -> bool:
     import uvms
 
-    return bool(uvms.run("paper-fig10", {"plant.m_l": m_l}).diverged)
+    return bool(uvms.run(BASE, {"plant.m_l": m_l}).diverged)
 
 
 def _bare_pool(runs: int, workers: int) -> float:
@@ -104,7 +109,7 @@ def _bare_pool(runs: int, workers: int) -> float:
 
 def _fig10_spec(runs: int) -> dict[str, Any]:
     # A Monte Carlo over the payload mass of the paper's proposed-controller study.
-    return {"base": "paper-fig10", "seed": 2015,
+    return {"base": BASE, "seed": 2015,
             "random": {"n": runs, "plant.m_l": {"dist": "uniform", "low": 15.0, "high": 25.0}}}
 
 
@@ -113,12 +118,12 @@ def bench_fig10(runs: int, workers: int, dask: bool, repeats: int) -> None:
     from uvms.sweep import read_results, run_sweep
 
     t0 = time.perf_counter()
-    res = uvms.run("paper-fig10")
-    print(f"warm-up: one paper-fig10 run in {time.perf_counter() - t0:.2f} s (compute {res.elapsed * 1e3:.1f} ms)")
+    res = uvms.run(BASE)
+    print(f"warm-up: one {BASE} run in {time.perf_counter() - t0:.2f} s (compute {res.elapsed * 1e3:.1f} ms)")
     # Serial reference in this process, same machine state: what perfect parallelism would give.
     t0 = time.perf_counter()
     for i in range(20):
-        uvms.run("paper-fig10", {"plant.m_l": 15.0 + 0.5 * i})
+        uvms.run(BASE, {"plant.m_l": 15.0 + 0.5 * i})
     per_run = (time.perf_counter() - t0) / 20
     ideal = runs * per_run / workers
     print(f"serial: {per_run * 1e3:.1f} ms per run -> ideal {runs} runs on {workers} workers: {ideal:.1f} s")
@@ -202,8 +207,13 @@ def main() -> None:
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--skip-memory", action="store_true")
     parser.add_argument("--skip-fig10", action="store_true")
+    parser.add_argument("--base", default="paper-fig10",
+                        help="base scenario of the throughput benchmark (default paper-fig10, which "
+                             "diverges at 5.2 s; paper-fig10-calibrated runs the full 10 s)")
     parser.add_argument("--repeats", type=int, default=2, help="interleaved rounds of each executor (best kept)")
     args = parser.parse_args()
+    global BASE
+    BASE = args.base
     print(f"machine: {os.cpu_count()} cores, load average {_loadavg()}")
     if not args.skip_fig10:
         bench_fig10(args.runs, args.workers, not args.skip_dask, max(1, args.repeats))
