@@ -3,7 +3,8 @@
 Run: ``python benchmarks/bench_fuzzy.py [--n 1000000] [--sk 200]``.
 
 - compiled: ``kern.fn(kern.data, x)`` called from a Numba loop (how the simulator
-  calls it), per evaluation, best of several repeats;
+  calls it), per evaluation, best of several repeats (``kern.fn`` is the code
+  generated for the paper FIS by ``uvms.fuzzy._codegen``; its module is printed);
 - scikit-fuzzy: ``ControlSystemSimulation.compute`` on the same system (its
   universes: 201 points per input, 101 for the output; cache disabled, as inputs
   never repeat in a control loop), mean per call, in the same process;
@@ -87,6 +88,7 @@ def main() -> None:
 
     print(f"numba {numba.__version__}, numpy {np.__version__}, n = {args.n}, load average {load:.2f}, "
           f"{os.cpu_count()} CPUs")
+    print(f"kern.fn: {kern.fn.py_func.__module__}.{kern.fn.py_func.__name__}")
     print("                                      wall clock          process CPU time")
     print(f"compiled (paper FIS, exact centroid): {t_comp * 1e6:8.4f} us/eval      {t_comp_cpu * 1e6:8.4f} us/eval"
           "   (target <= 0.2 us)")

@@ -55,7 +55,9 @@ FF_SYA = 10  # scratch: the active entries' ya, yb and clip level (n_max each)
 FF_SYB = 11
 FF_SC = 12
 FF_ST = 13  # scratch: crossing parameters t in [0, 1]
-FI_HDR = 14
+FF_MEM = 14  # input terms as rows of MEM_W: kind code, variable, low, high, p0..p3, 1/(p1-p0), 1/(p3-p2)
+FI_HDR = 15
+MEM_W = 10
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -63,42 +65,42 @@ def fast_fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
     """Input memberships and rule firing strengths; the same values as ``_kernel._fire``.
 
     Triangles ``(a, b, c)`` are evaluated as trapezoids ``(a, b, b, c)`` (the
-    same MATLAB values and the same divisions), with every candidate value
+    same MATLAB values, to rounding: slopes are multiplied by precomputed
+    reciprocals), from one contiguous row per term, with every candidate value
     computed first and then selected, so that the random inputs of a control
     loop cause no branch mispredictions; the other kinds call :func:`mfs`.
     """
     o_mu = I[H_S_MU]
-    o_var = I[H_IN_VAR]
-    o_lo = I[H_IN_LO]
-    o_hi = I[H_IN_HI]
-    o_kind = I[H_IN_KIND]
+    fi = I[H_FAST_I]
+    row = I[H_FAST_F] + I[fi + FF_MEM]
     o_par = I[H_IN_PAR]
     w_par = I[H_IN_PAR + 2]
     for t in range(I[H_IN_KIND + 1]):
-        v = I[o_var + t]
-        xv = x[v]
-        lo = F[o_lo + v]
-        hi = F[o_hi + v]
+        kind = int(F[row])
+        xv = x[int(F[row + 1])]
+        lo = F[row + 2]
+        hi = F[row + 3]
         xv = lo if xv < lo else xv
         xv = hi if xv > hi else xv
-        kind = I[o_kind + t]
-        q = o_par + t * w_par
-        if kind <= 1:  # triangle or trapezoid
-            p0 = F[q]
-            p1 = F[q + 1]
-            p2 = F[q + 1] if kind == 0 else F[q + 2]
-            p3 = F[q + 2] if kind == 0 else F[q + 3]
-            up = (xv - p0) / (p1 - p0)  # unused (maybe inf/NaN) on a vertical edge
-            down = (p3 - xv) / (p3 - p2)
-            y1 = 0.0 if xv < p0 else up
+        if kind <= 1:  # triangle (a, b, b, c) or trapezoid
+            p0 = F[row + 4]
+            p1 = F[row + 5]
+            p2 = F[row + 6]
+            p3 = F[row + 7]
+            # slopes by precomputed reciprocals (0 on a vertical edge, never used there)
+            y1 = (xv - p0) * F[row + 8]
+            y2 = (p3 - xv) * F[row + 9]
+            y1 = 0.0 if xv < p0 else y1
             y1 = 1.0 if xv >= p1 else y1
-            y2 = 0.0 if xv > p3 else down
+            y2 = 0.0 if xv > p3 else y2
             y2 = 1.0 if xv <= p2 else y2
             F[o_mu + t] = y1 if y1 < y2 else y2
         elif kind == KIND_PWL:
-            F[o_mu + t] = pwl(F, q, xv)
+            F[o_mu + t] = pwl(F, o_par + t * w_par, xv)
         else:
+            q = o_par + t * w_par
             F[o_mu + t] = mfs(kind, F[q], F[q + 1], F[q + 2], F[q + 3], xv)
+        row += MEM_W
     o_ant = I[H_RULE_ANT]
     o_conn = I[H_RULE_CONN]
     o_w = I[H_RULE_W]
@@ -125,6 +127,85 @@ def fast_fire(I: np.ndarray, F: np.ndarray, x: np.ndarray) -> None:
             else:
                 acc = m if m > acc else acc
         F[o_fire + r] = acc * F[o_w + r]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clamp01(t: float) -> float:
+    """``t`` clamped to [0, 1]; NaN (a constant term, no crossing) gives 0."""
+    t = t if t > 0.0 else 0.0
+    return t if t < 1.0 else 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cswap(u: float, v: float) -> tuple:
+    """Compare-exchange of a sorting network (selects, no branches)."""
+    return (u if u < v else v), (v if u < v else u)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _f2(ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float, t: float) -> float:
+    """``max(min(ya1 + d1 t, c1), min(ya2 + d2 t, c2), 0)``: two clipped linear terms."""
+    g1 = ya1 + d1 * t
+    g1 = g1 if g1 < c1 else c1
+    g2 = ya2 + d2 * t
+    g2 = g2 if g2 < c2 else c2
+    g = g1 if g1 > g2 else g2
+    return g if g > 0.0 else 0.0
+
+
+
+@njit(cache=True, error_model="numpy")
+def two_terms(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float,
+              prod: bool) -> tuple:
+    """(area, moment) on ``[a, b]`` of ``max(min(ya1 + d1 t, c1), min(ya2 + d2 t, c2), 0)``.
+
+    ``t = (x - a) / (b - a)``; for product implication the caller passes scaled
+    terms and infinite clip levels.  The pieces' ends are the clip and pairwise
+    crossings, clamped to [0, 1] (those outside become zero-width pieces) and
+    sorted by a 5-input sorting network: straight-line code on registers.
+    """
+    h = b - a
+    if prod:
+        t1 = 1.0
+        t2 = 1.0
+        t3 = 1.0
+        t4 = 1.0
+    else:
+        t1 = _clamp01((c1 - ya1) / d1)
+        t2 = _clamp01((c2 - ya1) / d1)
+        t3 = _clamp01((c1 - ya2) / d2)
+        t4 = _clamp01((c2 - ya2) / d2)
+    t5 = _clamp01((ya2 - ya1) / (d1 - d2))
+    t1, t2 = _cswap(t1, t2)
+    t4, t5 = _cswap(t4, t5)
+    t3, t5 = _cswap(t3, t5)
+    t3, t4 = _cswap(t3, t4)
+    t1, t4 = _cswap(t1, t4)
+    t1, t3 = _cswap(t1, t3)
+    t2, t5 = _cswap(t2, t5)
+    t2, t4 = _cswap(t2, t4)
+    t2, t3 = _cswap(t2, t3)
+    f0 = _f2(ya1, d1, c1, ya2, d2, c2, 0.0)
+    f1 = _f2(ya1, d1, c1, ya2, d2, c2, t1)
+    f2 = _f2(ya1, d1, c1, ya2, d2, c2, t2)
+    f3 = _f2(ya1, d1, c1, ya2, d2, c2, t3)
+    f4 = _f2(ya1, d1, c1, ya2, d2, c2, t4)
+    f5 = _f2(ya1, d1, c1, ya2, d2, c2, t5)
+    f6 = _f2(ya1, d1, c1, ya2, d2, c2, 1.0)
+    x1 = a + h * t1
+    x2 = a + h * t2
+    x3 = a + h * t3
+    x4 = a + h * t4
+    x5 = a + h * t5
+    area = 0.5 * ((x1 - a) * (f0 + f1) + (x2 - x1) * (f1 + f2) + (x3 - x2) * (f2 + f3)
+                   + (x4 - x3) * (f3 + f4) + (x5 - x4) * (f4 + f5) + (b - x5) * (f5 + f6))
+    mom = ((x1 - a) * (f0 * (2.0 * a + x1) + f1 * (a + 2.0 * x1))
+            + (x2 - x1) * (f1 * (2.0 * x1 + x2) + f2 * (x1 + 2.0 * x2))
+            + (x3 - x2) * (f2 * (2.0 * x2 + x3) + f3 * (x2 + 2.0 * x3))
+            + (x4 - x3) * (f3 * (2.0 * x3 + x4) + f4 * (x3 + 2.0 * x4))
+            + (x5 - x4) * (f4 * (2.0 * x4 + x5) + f5 * (x4 + 2.0 * x5))
+            + (b - x5) * (f5 * (2.0 * x5 + b) + f6 * (x5 + 2.0 * b)))
+    return area, mom
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -162,9 +243,40 @@ def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
     area = 0.0
     mom = 0.0
     for k in range(k0, k1):
-        # the terms alive in this interval, as linear functions with clip levels
+        e0 = I[ent_first + k]
+        e1 = I[ent_first + k + 1]
+        a = F[iva + k]
+        b = F[ivb + k]
+        if e1 - e0 <= 2:
+            # the usual case (a fuzzy partition): straight-line code on registers,
+            # the same expressions as the generated code of uvms.fuzzy._codegen
+            if e1 == e0:
+                continue
+            ya1 = F[fya + e0]
+            d1 = F[fyb + e0] - ya1
+            c1 = F[o_lev + I[ent + e0]]
+            if e1 - e0 == 2:
+                ya2 = F[fya + e0 + 1]
+                d2 = F[fyb + e0 + 1] - ya2
+                c2 = F[o_lev + I[ent + e0 + 1]]
+            else:
+                ya2 = 0.0
+                d2 = 0.0
+                c2 = 0.0
+            if prod:
+                ya1 = c1 * ya1
+                d1 = c1 * d1
+                c1 = np.inf
+                ya2 = c2 * ya2
+                d2 = c2 * d2
+                c2 = np.inf if e1 - e0 == 2 else 0.0
+            pa, pm = two_terms(a, b, ya1, d1, c1, ya2, d2, c2, prod)
+            area += pa
+            mom += pm
+            continue
+        # more terms overlap: the terms alive here, as linear functions with clip levels
         n = 0
-        for e in range(I[ent_first + k], I[ent_first + k + 1]):
+        for e in range(e0, e1):
             c = F[o_lev + I[ent + e]]
             if c > 0.0:
                 if prod:
@@ -178,8 +290,6 @@ def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
                 n += 1
         if n == 0:
             continue
-        a = F[iva + k]
-        b = F[ivb + k]
         h = b - a
         # parameters t in (0, 1) where the maximum may change its linear piece
         F[st] = 0.0

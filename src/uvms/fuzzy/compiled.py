@@ -17,16 +17,22 @@ be used by two threads at once; :meth:`CompiledFIS.copy` gives an independent on
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from uvms.errors import ConfigError, UVMSError
+from uvms.fuzzy import _codegen
 from uvms.fuzzy import _kernel as K
 from uvms.fuzzy._kmf import FIELD, HDR, INT_FIELDS, N_OPT, TWO_D_FIELDS, FISData
 from uvms.fuzzy.model import AGGREGATIONS, AND_METHODS, DEFUZZIFIERS, FIS, IMPLICATIONS, MODES, NO_FIRE, OR_METHODS
 from uvms.fuzzy.terms import KIND_CODES, Term, membership
+
+
+#: batches at least this long use the generated ``eval_batch`` when there is one
+GENERATED_BATCH_MIN = 4096
 
 
 class NoFireError(UVMSError, ValueError):
@@ -199,11 +205,23 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
     for key, arr in zip((KF.FI_FLAGS, KF.FI_IVOUT, KF.FI_ENTFIRST, KF.FI_ENT), ints):
         fi[key] = off
         off += arr.size
+    mem = np.zeros((sum(len(v.terms) for v in fis.inputs), KF.MEM_W))
+    row = 0
+    for i, v in enumerate(fis.inputs):
+        for t in v.terms:
+            p = t.params
+            mem[row, :4] = (KIND_CODES[t.kind], i, v.low, v.high)
+            if t.kind in ("triangle", "trapezoid"):
+                p4 = (p[0], p[1], p[1], p[2]) if t.kind == "triangle" else p
+                mem[row, 4:8] = p4
+                mem[row, 8] = 1.0 / (p4[1] - p4[0]) if p4[1] > p4[0] else 0.0
+                mem[row, 9] = 1.0 / (p4[3] - p4[2]) if p4[3] > p4[2] else 0.0
+            row += 1
     floats = [np.asarray(iva), np.asarray(ivb), np.asarray(ya), np.asarray(yb),
-              np.zeros(n_max), np.zeros(n_max), np.zeros(n_max), np.zeros(n_t)]
+              np.zeros(n_max), np.zeros(n_max), np.zeros(n_max), np.zeros(n_t), mem]
     foff = 0
-    for key, arr in zip((KF.FF_IVA, KF.FF_IVB, KF.FF_YA, KF.FF_YB, KF.FF_SYA, KF.FF_SYB, KF.FF_SC, KF.FF_ST),
-                        floats):
+    for key, arr in zip((KF.FF_IVA, KF.FF_IVB, KF.FF_YA, KF.FF_YB, KF.FF_SYA, KF.FF_SYB, KF.FF_SC, KF.FF_ST,
+                         KF.FF_MEM), floats):
         fi[key] = foff
         foff += arr.size
     return (np.concatenate([fi] + ints),
@@ -368,8 +386,21 @@ def build_data(fis: FIS, fast: bool = True) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compile_fis(fis: FIS) -> CompiledFIS:
-    """Lower ``fis`` and return ``CompiledFIS(eval_first, data)``."""
-    return CompiledFIS(K.eval_first, build_data(fis))
+    """Lower ``fis`` and return ``CompiledFIS(fn, data)``.
+
+    ``fn`` is the generated straight-line ``eval_first`` of :mod:`uvms.fuzzy._codegen`
+    when the system qualifies, else :func:`uvms.fuzzy._kernel.eval_first`; both
+    read the same ``data``.
+    """
+    data = build_data(fis)
+    if _codegen.eligible(fis):
+        return CompiledFIS(_codegen.module_for(fis).eval_first, data)
+    return CompiledFIS(K.eval_first, data)
+
+
+def batch_function(kern: CompiledFIS):  # noqa: ANN201 - a numba dispatcher
+    """The ``eval_batch(data, xs, out)`` that goes with ``kern.fn`` (same module)."""
+    return sys.modules[kern.fn.py_func.__module__].eval_batch
 
 
 def _input_columns(fis: FIS, args: tuple, kwargs: Mapping[str, Any]) -> list[np.ndarray]:
@@ -411,7 +442,11 @@ def evaluate_fis(fis: FIS, args: tuple, kwargs: Mapping[str, Any], output: str |
         xs[:, j] = np.broadcast_to(c, shape).ravel()
     kern = fis.compile()
     out = np.empty((xs.shape[0], len(fis.outputs)))
-    K.eval_batch(kern.data, xs, out)
+    # small batches (and scalar calls) use the table-driven kernel, which gives the
+    # same bits (tests/fuzzy/test_fuzzy_fast.py), so that evaluating many one-off
+    # systems never waits for the generated code's first compilation
+    batch = batch_function(kern) if xs.shape[0] >= GENERATED_BATCH_MIN else K.eval_batch
+    batch(kern.data, xs, out)
     if fis.no_fire == "raise":
         bad = np.flatnonzero(np.isnan(out).any(axis=1))
         if bad.size:
