@@ -442,9 +442,9 @@ def evaluate_fis(fis: FIS, args: tuple, kwargs: Mapping[str, Any], output: str |
         xs[:, j] = np.broadcast_to(c, shape).ravel()
     kern = fis.compile()
     out = np.empty((xs.shape[0], len(fis.outputs)))
-    # small batches (and scalar calls) use the table-driven kernel, which gives the
-    # same bits (tests/fuzzy/test_fuzzy_fast.py), so that evaluating many one-off
-    # systems never waits for the generated code's first compilation
+    # small batches (and scalar calls) use the table-driven kernel, which evaluates
+    # the same expressions (agreement <= 1e-14, tests/fuzzy/test_fuzzy_fast.py), so
+    # that evaluating one-off systems never waits for the generated code's compilation
     batch = batch_function(kern) if xs.shape[0] >= GENERATED_BATCH_MIN else K.eval_batch
     batch(kern.data, xs, out)
     if fis.no_fire == "raise":
