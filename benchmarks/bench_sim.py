@@ -113,20 +113,20 @@ def main() -> None:
           f"python {sys.version.split()[0]}")
 
     for name, ov in (("paper-fig10", {}), ("paper-fig10-calibrated", {}),
-                     ("paper-fig10-calibrated", {"controller.tuner.surface": "exact"})):
+                     ("paper-fig10-calibrated", {"controller.tuner.surface": "table"})):
         uvms.run(name, ov)  # warm-up: compile or load from cache
         tmin, tmed, res = best_of(lambda: uvms.run(name, ov))
         loops = [uvms.run(name, ov).elapsed for _ in range(7)]
         steps = res.t.shape[0] - 1
         simulated = res.t[-1]
-        label = name + (" (exact FIS)" if ov else "")
+        label = name + (" (FIS surface table)" if ov else "")
         print(f"{label:40s} {steps:6d} steps ({simulated:.3f} s simulated, "
               f"{'diverged' if res.diverged else 'completed'}): loop {min(loops)*1e3:7.2f} ms "
               f"(median {statistics.median(loops)*1e3:.2f}), uvms.run {tmin*1e3:7.2f} ms "
               f"(median {tmed*1e3:.2f}); real-time factor {simulated / min(loops):.0f}x")
 
     compiled_exact = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "exact"})
-    compiled_table = uvms.run("paper-fig10-calibrated")
+    compiled_table = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "table"})
     t0 = time.perf_counter()
     steps, y = numpy_loop(args.numpy_seconds)
     t_np = time.perf_counter() - t0

@@ -175,17 +175,17 @@ class FuzzyGainTuner(Controller):
     fis_name : str
         How the FIS was named in the scenario (for the record).
     surface : {"table", "exact"}
-        ``"exact"``: the compiled Mamdani kernel at every sample; ``"table"`` (default): its
-        surface sampled on a 401 × 401 grid of [−1, 1]² and interpolated
-        bilinearly (much faster; the interpolation error is documented in
-        docs/simulation.md).
+        ``"exact"`` (default): the compiled Mamdani kernel at every sample;
+        ``"table"``: its surface sampled on a 401 × 401 grid of [−1, 1]² and
+        interpolated bilinearly (somewhat faster, approximate; the interpolation
+        error is documented in docs/simulation.md).
     """
 
     type_name: ClassVar[str] = "fuzzy"
     keys: ClassVar[tuple[str, ...]] = ("type", "fis", "lambda", "s_scale", "sdot_scale",
                                        "surface")
     defaults: ClassVar[dict[str, Any]] = {"fis": "paper", "s_scale": 5.0, "sdot_scale": 50.0,
-                                          "surface": "table"}
+                                          "surface": "exact"}
 
     inner: Controller | None = None
     fis: Any = None
