@@ -1,4 +1,4 @@
-"""Atomic file writes, shared by every part of uvms that writes files.
+"""Atomic file writes and imports of generated modules, shared by all of uvms.
 
 A file is written to a temporary name in its destination folder and moved onto
 the destination with :func:`os.replace`, so a reader (or a process killed half-way)
@@ -7,13 +7,16 @@ sees either the old file or the complete new one, never a half-written one.
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import ModuleType
 
-__all__ = ["atomic_path", "write_text_atomic", "write_bytes_atomic"]
+__all__ = ["atomic_path", "write_text_atomic", "write_bytes_atomic", "import_generated"]
 
 
 def _umask() -> int:
@@ -91,3 +94,45 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
+
+
+def import_generated(path: str | os.PathLike[str], module_name: str,
+                     preset: dict[str, object] | None = None) -> ModuleType:
+    """Import (once per process) a generated Python module from ``path``.
+
+    The model, the fuzzy engine and the simulator generate Numba modules into the
+    cache folder.  Numba rebuilds a cached function's environment by importing its
+    module *by name*, so the module is registered in :data:`sys.modules` under
+    ``module_name`` before it runs.
+
+    Parameters
+    ----------
+    path : path-like
+        The generated ``.py`` file.
+    module_name : str
+        Name under which it is registered in ``sys.modules``.
+    preset : dict, optional
+        Globals set on the module before its code runs (objects the generated code
+        refers to but does not import).
+
+    Returns
+    -------
+    module
+        The imported module (the one already registered, on a second call).
+    """
+    mod = sys.modules.get(module_name)
+    if mod is not None:
+        return mod
+    spec = importlib.util.spec_from_file_location(module_name, os.fspath(path))
+    if spec is None or spec.loader is None:  # pragma: no cover - defensive
+        raise ImportError(f"cannot import generated module {path}")
+    mod = importlib.util.module_from_spec(spec)
+    for key, value in (preset or {}).items():
+        setattr(mod, key, value)
+    sys.modules[module_name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[module_name]
+        raise
+    return mod

@@ -20,13 +20,10 @@ its ``hold`` state.  The arithmetic is that of :mod:`uvms.fuzzy._kfast`
 from __future__ import annotations
 
 import hashlib
-import importlib.util
-import os
-import sys
-import tempfile
 from pathlib import Path
 from types import ModuleType
 
+from uvms.fileio import import_generated, write_text_atomic
 from uvms.fuzzy.model import FIS
 from uvms.fuzzy.terms import KIND_CODES
 
@@ -185,14 +182,7 @@ def module_for(fis: FIS) -> ModuleType:
     name = f"uvms_fis_{key}"
     path = folder / f"{name}.py"
     if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(src)
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    # Numba rebuilds a cached function's environment by importing its module by name
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
+        write_text_atomic(path, src)
+    module = import_generated(path, name)
     _LOADED[key] = module
     return module

@@ -165,7 +165,6 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
     ``enable=False`` sends every output through the general path (tests compare
     the two).
     """
-    n_out = len(fis.outputs)
     eligible = (enable and fis.mode == "exact" and fis.defuzzifier == "centroid"
                 and fis.aggregation == "max")
     flags, iv_out, ent_first, ents = [], [0], [0], []

@@ -22,12 +22,12 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from uvms.errors import ConfigError, FileFormatError
+from uvms.fileio import write_text_atomic
 from uvms.fuzzy.model import FIS, Rule, Variable
 from uvms.fuzzy.terms import Term
 
@@ -73,19 +73,6 @@ def _num(v: float) -> str:
     if v == int(v) and abs(v) < 1e15 and not (v == 0 and math.copysign(1.0, v) < 0):
         return str(int(v))
     return repr(float(v))
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 # ----------------------------------------------------------------- public API
@@ -143,7 +130,7 @@ def save_fis(fis: FIS, path: str | os.PathLike) -> Path:
         text = to_fll_text(fis)
     else:
         raise ConfigError("output file", f"unknown extension {suffix!r}", ".fis, .fll")
-    _atomic_write(path, text)
+    write_text_atomic(path, text)
     return path
 
 

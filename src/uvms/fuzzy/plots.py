@@ -8,24 +8,17 @@ Matplotlib runs with the Agg backend; files are written atomically.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from uvms.fileio import atomic_path
 from uvms.fuzzy.model import FIS, Variable
 
 
 def _save(fig, path: Path) -> None:  # noqa: ANN001 - matplotlib Figure
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, format=path.suffix[1:], dpi=150)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def plot_variable(v: Variable, ax, n: int = 1001) -> None:  # noqa: ANN001 - matplotlib Axes

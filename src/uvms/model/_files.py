@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
 
+from uvms import fileio
 from uvms.fileio import write_text_atomic
 
 #: Bump when the generated code changes shape, so old cache files are ignored.
@@ -51,17 +50,4 @@ def import_generated(path: Path, module_name: str) -> ModuleType:
     -------
     module
     """
-    mod = sys.modules.get(module_name)
-    if mod is not None:
-        return mod
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:  # pragma: no cover - defensive
-        raise ImportError(f"cannot import generated model {path}")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = mod
-    try:
-        spec.loader.exec_module(mod)
-    except BaseException:
-        del sys.modules[module_name]
-        raise
-    return mod
+    return fileio.import_generated(path, module_name)

@@ -17,14 +17,12 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 import inspect
-import sys
 from collections.abc import Callable
 from types import ModuleType
 
 from uvms.cache import cache_dir
-from uvms.fileio import write_text_atomic
+from uvms.fileio import import_generated, write_text_atomic
 from uvms.sim.expr import eval_program
 from uvms.sim.helpers import disturbance, reference
 
@@ -246,13 +244,6 @@ def loop_module(functions: dict[str, Callable | None], needs_model: bool,
     path = folder / f"uvms_simloop_{key}.py"
     if not path.exists():
         write_text_atomic(path, source)
-    name = f"uvms_simloop_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    for k, v in used.items():
-        setattr(module, k, v)
-    # Numba rebuilds a cached function's environment by importing its module by name.
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
+    module = import_generated(path, f"uvms_simloop_{key}", preset=used)
     _LOADED[key] = module
     return module
