@@ -50,7 +50,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000, help="evaluations per compiled/batch repeat")
     ap.add_argument("--sk", type=int, default=200, help="scikit-fuzzy compute() calls")
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=15, help="best of this many repeats")
     args = ap.parse_args()
 
     fis = paper_fis()

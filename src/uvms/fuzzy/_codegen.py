@@ -12,9 +12,13 @@ parameter as a literal and every loop unrolled, into the cache folder
 imports it.  Its functions are module-level ``numba.njit(cache=True)``, so they
 are cached across processes, and have the signatures of
 :func:`uvms.fuzzy._kernel.eval_first` and :func:`~uvms.fuzzy._kernel.eval_batch`:
-the packed data is still the ``(I, F)`` pair, used for the no-fire policy and
-its ``hold`` state.  The arithmetic is that of :mod:`uvms.fuzzy._kfast`
-(whose helpers it calls, inlined).
+the packed data is still the ``(I, F)`` pair, read only for the ``hold``
+policy's state (the policy itself is written in).  The arithmetic is that of
+:mod:`uvms.fuzzy._kfast` (whose closed forms it calls, inlined, with the
+static constants of each interval as literals).  Conditional expressions are
+written as ``min``/``max`` calls wherever the two are equal: Numba's compile
+time grows with the IR blocks each conditional adds (the paper FIS: 2 s
+instead of 5 s).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from uvms.fuzzy.model import FIS
 from uvms.fuzzy.terms import KIND_CODES
 
 #: bump when the generated text changes meaning
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 _LOADED: dict[str, ModuleType] = {}
 
 
@@ -67,14 +71,85 @@ def _intervals(fis: FIS) -> list[tuple[float, float, list[tuple[int, float, floa
     return out
 
 
+def _interval_call(a: float, b: float, ents: list[tuple[int, float, float]], prod: bool) -> str:
+    """The code giving ``ps, pm = (2 area, 6 moment)`` of one static interval (after ``ps, pm = ``).
+
+    The falling/rising pair of a fuzzy partition calls the closed form of
+    :mod:`uvms.fuzzy._kfast` with its static constants (reciprocal slopes, the
+    level where the lines cross) written in; the arguments are exactly what
+    :func:`~uvms.fuzzy._kfast.pair_x` computes at run time in the table lane,
+    so both lanes evaluate the same expressions.
+    """
+    r = repr
+    if len(ents) == 1:
+        j, ya, yb = ents[0]
+        return f"one_term_x({r(a)}, {r(b)}, {r(ya)}, {r(yb - ya)}, clip{j}, {prod})"
+    (j1, ya1, yb1), (j2, ya2, yb2) = ents
+    d1, d2 = yb1 - ya1, yb2 - ya2
+    if d1 > 0.0 and d2 < 0.0:
+        j1, ya1, d1, j2, ya2, d2 = j2, ya2, d2, j1, ya1, d1
+    if not (d1 < 0.0 < d2):
+        # rare shapes (a plateau meeting a slope, two slopes the same way): the
+        # general crossing search, called rather than inlined (it is large)
+        if prod:
+            args = (f"clip{j1} * {r(ya1)}, clip{j1} * {r(d1)}, np.inf, "
+                    f"clip{j2} * {r(ya2)}, clip{j2} * {r(d2)}, np.inf, True")
+        else:
+            args = f"{r(ya1)}, {r(d1)}, clip{j1}, {r(ya2)}, {r(d2)}, clip{j2}, False"
+        return f"two_terms({r(a)}, {r(b)}, {args})\n    ps = 2.0 * ps"
+    if prod:
+        inner = f"fall_rise_prod({r(ya1)}, {r(d1)}, {r(ya2)}, {r(d2)}, clip{j1}, clip{j2})"
+    else:
+        t5 = (ya2 - ya1) / (d1 - d2)
+        inner = (f"fall_rise_min({r(ya1)}, {r(d1)}, {r(1.0 / d1)}, {r(ya2)}, {r(d2)}, {r(1.0 / d2)}, "
+                 f"{r(ya1 + d1 * t5)}, clip{j1}, clip{j2})")
+    return f"{inner}\n    ps, pm = to_x({r(a)}, {r(b - a)}, ps, pm)"
+
+
+def _emit_trapezoid(emit, name: str, x: str, p: tuple, low: float, high: float) -> None:  # noqa: ANN001
+    """Code for ``name = trapmf(x, p)`` with ``x`` already clipped to ``[low, high]``.
+
+    The values are bitwise those of :func:`uvms.fuzzy._kfast.fast_fire`: a
+    sloped edge is the line (negative beyond its foot, which the final
+    ``max(., 0)`` removes, as the select to 0 there does) with the select to 1
+    on the plateau kept; an edge the clipped input never sees (a shoulder at or
+    beyond the range end) is left out; a vertical edge inside the range is a
+    step.
+    """
+    r = repr
+    p0, p1, p2, p3 = p
+    parts = []
+    sloped = False
+    if p1 > p0:
+        emit(f"    u = ({x} - {r(p0)}) * {r(1.0 / (p1 - p0))}")
+        emit(f"    u = 1.0 if {x} >= {r(p1)} else u")
+        parts.append("u")
+        sloped = True
+    elif p0 > low:
+        emit(f"    u = 1.0 if {x} >= {r(p0)} else 0.0")
+        parts.append("u")
+    if p3 > p2:
+        emit(f"    d = ({r(p3)} - {x}) * {r(1.0 / (p3 - p2))}")
+        emit(f"    d = 1.0 if {x} <= {r(p2)} else d")
+        parts.append("d")
+        sloped = True
+    elif p3 < high:
+        emit(f"    d = 1.0 if {x} <= {r(p3)} else 0.0")
+        parts.append("d")
+    if not parts:
+        emit(f"    {name} = 1.0")
+        return
+    emit(f"    {name} = {parts[0]}" if len(parts) == 1 else f"    {name} = min(d, u)")
+    if sloped:
+        emit(f"    {name} = max(0.0, {name})")
+
+
 def _source(fis: FIS) -> str:
     r = repr
     lines = []
     emit = lines.append
     for i, v in enumerate(fis.inputs):
-        emit(f"    x{i} = x[{i}]")
-        emit(f"    x{i} = {r(v.low)} if x{i} < {r(v.low)} else x{i}")
-        emit(f"    x{i} = {r(v.high)} if x{i} > {r(v.high)} else x{i}")
+        emit(f"    x{i} = min({r(v.high)}, max({r(v.low)}, x[{i}]))")
     mu = {}
     k = 0
     for i, v in enumerate(fis.inputs):
@@ -84,15 +159,7 @@ def _source(fis: FIS) -> str:
             p = t.params
             if t.kind in ("triangle", "trapezoid"):
                 p0, p1, p2, p3 = (p[0], p[1], p[1], p[2]) if t.kind == "triangle" else p
-                iu = 1.0 / (p1 - p0) if p1 > p0 else 0.0
-                idn = 1.0 / (p3 - p2) if p3 > p2 else 0.0
-                emit(f"    u = (x{i} - {r(p0)}) * {r(iu)}")
-                emit(f"    u = 0.0 if x{i} < {r(p0)} else u")
-                emit(f"    u = 1.0 if x{i} >= {r(p1)} else u")
-                emit(f"    d = ({r(p3)} - x{i}) * {r(idn)}")
-                emit(f"    d = 0.0 if x{i} > {r(p3)} else d")
-                emit(f"    d = 1.0 if x{i} <= {r(p2)} else d")
-                emit(f"    {name} = u if u < d else d")
+                _emit_trapezoid(emit, name, f"x{i}", (p0, p1, p2, p3), v.low, v.high)
             else:
                 q = list(p) + [0.0] * (4 - len(p))
                 emit(f"    {name} = mfs({KIND_CODES[t.kind]}, {', '.join(r(float(c)) for c in q[:4])}, x{i})")
@@ -106,64 +173,75 @@ def _source(fis: FIS) -> str:
         for lit in lits[1:]:
             emit(f"    g = {lit}")
             if rule.connective == "and":
-                emit("    f = f * g" if fis.and_method == "prod" else "    f = g if g < f else f")
+                emit("    f = f * g" if fis.and_method == "prod" else "    f = min(f, g)")
             else:
-                emit("    f = f + g - f * g" if fis.or_method == "probor" else "    f = g if g > f else f")
+                emit("    f = f + g - f * g" if fis.or_method == "probor" else "    f = max(f, g)")
         emit(f"    r{ri} = f" if rule.weight == 1.0 else f"    r{ri} = f * {r(rule.weight)}")
         for _, ti in con:
             consequents[ti].append(f"r{ri}")
     for j, rs in consequents.items():
-        emit(f"    c{j} = 0.0")
+        emit(f"    clip{j} = 0.0")
         for rn in rs:
-            emit(f"    c{j} = {rn} if {rn} > c{j} else c{j}")
+            emit(f"    clip{j} = max(clip{j}, {rn})")
     prod = fis.implication == "prod"
-    emit("    area = 0.0")
-    emit("    mom = 0.0")
+    emit("    area2 = 0.0")
+    emit("    mom6 = 0.0")
     for a, b, ents in _intervals(fis):
-        if not ents:
-            continue
-        args = []
-        for j, ya, yb in ents + [(None, 0.0, 0.0)] * (2 - len(ents)):
-            if j is None:
-                args += ["0.0", "0.0", "0.0"]
-            elif prod:
-                args += [f"c{j} * {r(ya)}", f"c{j} * {r(yb - ya)}", "np.inf"]
-            else:
-                args += [r(ya), r(yb - ya), f"c{j}"]
-        emit(f"    pa, pm = two_terms({r(a)}, {r(b)}, {', '.join(args)}, {prod})")
-        emit("    area += pa")
-        emit("    mom += pm")
-    emit("    return mom / (6.0 * area) if area > 0.0 else np.nan")
+        if ents:
+            emit(f"    ps, pm = {_interval_call(a, b, ents, prod)}")
+            emit("    area2 += ps")
+            emit("    mom6 += pm")
+    emit("    return mom6 / (3.0 * area2) if area2 > 0.0 else np.nan")
     body = "\n".join(lines)
-    return f'''"""Generated by uvms.fuzzy._codegen for FIS {fis.name!r} (do not edit)."""
+    return _MODULE.format(name=repr(fis.name), body=body, entry=_entry_points(fis))
+
+
+_MODULE = '''"""Generated by uvms.fuzzy._codegen for FIS {name} (do not edit)."""
 import numpy as np
 from numba import njit
 
-from uvms.fuzzy._kmf import POL_RAISE, POLICY, mfs
-from uvms.fuzzy._kfast import fast_policy, two_terms
+from uvms.fuzzy._kmf import mfs
+from uvms.fuzzy._kfast import fall_rise_min, fall_rise_prod, fast_policy, one_term_x, to_x, two_terms
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _core(x):
 {body}
+{entry}'''
 
+
+def _entry_points(fis: FIS) -> str:
+    """``eval_first`` and ``eval_batch`` with the no-fire policy written in.
+
+    Only ``hold`` needs the packed data (its state lives there).  Reading the
+    policy from the data at run time and keeping a store and a raise on the
+    path cost more than the centroid (measured: 63 ns for the core, 98 ns with
+    the generic policy code), so ``default`` and ``raise`` are specialised.
+    """
+    if fis.no_fire == "hold":
+        first = "    return fast_policy(data[0], data[1], 0, _core(x))"
+        batch = "        out[i, 0] = fast_policy(data[0], data[1], 0, _core(xs[i]))"
+    elif fis.no_fire == "raise":
+        first = ("    v = _core(x)\n    if v != v:\n"
+                 "        raise ValueError(\"fuzzy: no rule fired (empty output set) and no_fire='raise'\")\n"
+                 "    return v")
+        batch = "        out[i, 0] = _core(xs[i])  # NaN: the caller raises"
+    else:
+        out = fis.outputs[0]
+        value = 0.5 * (out.low + out.high) if fis.no_fire_value is None else float(fis.no_fire_value)
+        first = f"    v = _core(x)\n    return v if v == v else {value!r}"
+        batch = f"        v = _core(xs[i])\n        out[i, 0] = v if v == v else {value!r}"
+    return f'''
 
 @njit(cache=True, error_model="numpy")
 def eval_first(data, x):
-    I = data[0]
-    F = data[1]
-    v = fast_policy(I, F, 0, _core(x))
-    if v != v and I[POLICY] == POL_RAISE:
-        raise ValueError("fuzzy: no rule fired (empty output set) and no_fire='raise'")
-    return v
+{first}
 
 
 @njit(cache=True, error_model="numpy")
 def eval_batch(data, xs, out):
-    I = data[0]
-    F = data[1]
     for i in range(xs.shape[0]):
-        out[i, 0] = fast_policy(I, F, 0, _core(xs[i]))
+{batch}
 '''
 
 

@@ -17,11 +17,14 @@ work per call, by moving everything static to compile time:
    every term is a single linear function, stored as its one-sided end values
    ``(ya, yb)`` -- so vertical edges are exact by construction -- and only the
    terms not identically zero there are listed.
-3. **Dynamic crossings only.**  Inside an interval, ``max_j g_j`` is linear
-   between the points where some ``T_j`` meets some clip level ``c_k`` or two
-   terms meet (for ``prod``: two scaled terms meet).  Those few points (from
-   the 2-3 terms overlapping a typical interval) are sorted by insertion and
-   area and moment are summed in closed form per linear piece.
+3. **Closed forms per interval.**  Where one term falls and one rises (a fuzzy
+   partition: the paper's case) :func:`fall_rise_min` / :func:`fall_rise_prod`
+   integrate the maximum in closed form, four (two) linear pieces already in
+   order; a single term has one clip point (:func:`one_term`).  Other pairs go
+   through :func:`two_terms`: the candidate crossings, clamped and sorted by a
+   sorting network.  More than two overlapping terms: the crossings where some
+   ``T_j`` meets some clip level ``c_k`` or two terms meet are sorted by
+   insertion and each linear piece is summed in closed form.
 
 The tables live in the ``fast_i``/``fast_f`` fields of the packed data (built by
 :func:`uvms.fuzzy.compiled.fast_tables`); the scratch space is part of
@@ -157,7 +160,7 @@ def _f2(ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float, t: f
 @njit(cache=True, error_model="numpy")
 def two_terms(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float,
               prod: bool) -> tuple:
-    """(area, moment) on ``[a, b]`` of ``max(min(ya1 + d1 t, c1), min(ya2 + d2 t, c2), 0)``.
+    """(area, 6 x moment) on ``[a, b]`` of ``max(min(ya1 + d1 t, c1), min(ya2 + d2 t, c2), 0)``.
 
     ``t = (x - a) / (b - a)``; for product implication the caller passes scaled
     terms and infinite clip levels.  The pieces' ends are the clip and pairwise
@@ -209,6 +212,136 @@ def two_terms(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, 
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _lo(u: float, v: float) -> float:
+    """``u if u < v else v``, as ``min`` (a call, not a branch: the generated code's
+    compile time grows with Numba IR blocks, and every conditional expression is one)."""
+    return min(v, u)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def line_min(ya: float, d: float, inv: float, c: float) -> tuple:
+    """``(2 A, 6 M)`` of ``g(t) = min(ya + d t, c)`` on ``t`` in [0, 1], ``d != 0``, ``inv = 1 / d``.
+
+    ``A = int g dt`` and ``M = int t g dt``; one break, where the line meets
+    its clip level (clamped into [0, 1]).  Each linear piece ``[u, v]`` with end
+    values ``fu, fv`` adds ``(v - u)(fu + fv)`` and ``(v - u)(fu (2u + v) + fv (u + 2v))``.
+    """
+    t = (c - ya) * inv
+    t = min(1.0, max(0.0, t))
+    f0 = _lo(ya, c)
+    f1 = _lo(ya + d * t, c)
+    f2 = _lo(ya + d, c)
+    s = t * (f0 + f1) + (1.0 - t) * (f1 + f2)
+    m = t * t * (f0 + 2.0 * f1) + (1.0 - t) * (f1 * (2.0 * t + 1.0) + f2 * (t + 2.0))
+    return s, m
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fall_rise_min(ya1: float, d1: float, inv1: float, ya2: float, d2: float, inv2: float, y5: float,
+                  c1: float, c2: float) -> tuple:
+    """``(2 A, 6 M)`` on [0, 1] of ``max(min(L1, c1), min(L2, c2))``, ``L1`` falling, ``L2`` rising.
+
+    ``Lk = yak + dk t`` with ``d1 < 0 < d2``, ``invk = 1 / dk`` and ``y5`` the
+    level where the two lines cross (all static).  ``g1 = min(L1, c1)`` never
+    rises and ``g2 = min(L2, c2)`` never falls, so the maximum is ``g1`` up to
+    one point ``ts`` and ``g2`` after it.  Both meet at the level
+    ``ys = min(c1, c2, y5)``: ``ts`` is where ``L2`` reaches ``ys`` when
+    ``c1 <= c2`` (then ``g1 <= c1 <= g2`` beyond it) and where ``L1`` falls to
+    ``ys`` otherwise.  With the clip points ``t1 <= ts <= t4`` of the two terms
+    that makes four linear pieces, already sorted: no crossing search, no sort.
+    """
+    ys = _lo(_lo(c1, c2), y5)
+    ts = (ys - ya1) * inv1 if c2 < c1 else (ys - ya2) * inv2
+    ts = min(1.0, max(0.0, ts))
+    t1 = (c1 - ya1) * inv1
+    t1 = min(ts, max(0.0, t1))
+    t4 = (c2 - ya2) * inv2
+    t4 = min(1.0, max(ts, t4))
+    f0 = _lo(ya1, c1)
+    f1 = _lo(ya1 + d1 * t1, c1)
+    f2 = _lo(ya1 + d1 * ts, c1)
+    g2 = _lo(ya2 + d2 * ts, c2)
+    g3 = _lo(ya2 + d2 * t4, c2)
+    g4 = _lo(ya2 + d2, c2)
+    s = t1 * (f0 + f1) + (ts - t1) * (f1 + f2) + (t4 - ts) * (g2 + g3) + (1.0 - t4) * (g3 + g4)
+    m = (t1 * t1 * (f0 + 2.0 * f1) + (ts - t1) * (f1 * (2.0 * t1 + ts) + f2 * (t1 + 2.0 * ts))
+         + (t4 - ts) * (g2 * (2.0 * ts + t4) + g3 * (ts + 2.0 * t4))
+         + (1.0 - t4) * (g3 * (2.0 * t4 + 1.0) + g4 * (t4 + 2.0)))
+    return s, m
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fall_rise_prod(ya1: float, d1: float, ya2: float, d2: float, c1: float, c2: float) -> tuple:
+    """``(2 A, 6 M)`` on [0, 1] of ``max(c1 L1, c2 L2)``, ``L1`` falling, ``L2`` rising (product implication).
+
+    The scaled lines cross once, at ``ts`` (0/0 when both levels are zero:
+    NaN, which the clamp turns into 0 and the values into zeros).
+    """
+    ts = (c2 * ya2 - c1 * ya1) / (c1 * d1 - c2 * d2)
+    ts = min(1.0, max(0.0, ts))
+    f0 = c1 * ya1
+    f1 = c1 * (ya1 + d1 * ts)
+    g1 = c2 * (ya2 + d2 * ts)
+    g2 = c2 * (ya2 + d2)
+    s = ts * (f0 + f1) + (1.0 - ts) * (g1 + g2)
+    m = ts * ts * (f0 + 2.0 * f1) + (1.0 - ts) * (g1 * (2.0 * ts + 1.0) + g2 * (ts + 2.0))
+    return s, m
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def one_term(ya: float, d: float, c: float, prod: bool) -> tuple:
+    """``(2 A, 6 M)`` on [0, 1] of a single term, ``min(ya + d t, c)`` or ``c (ya + d t)``."""
+    if prod:
+        f0 = c * ya
+        f1 = c * (ya + d)
+        return f0 + f1, f0 + 2.0 * f1
+    if d == 0.0:
+        g = _lo(ya, c)
+        return 2.0 * g, 3.0 * g
+    return line_min(ya, d, 1.0 / d, c)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def to_x(a: float, h: float, s: float, m: float) -> tuple:
+    """``(2 A, 6 M)`` of ``t`` in [0, 1] as ``(2 A_x, 6 M_x)`` of ``x = a + h t`` in [a, a + h].
+
+    ``A_x = h A`` and ``M_x = int x g dx = h (a A + h M)``.
+    """
+    return h * s, (3.0 * h * a) * s + (h * h) * m
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def one_term_x(a: float, b: float, ya: float, d: float, c: float, prod: bool) -> tuple:
+    """``(2 A_x, 6 M_x)`` on ``[a, b]`` of :func:`one_term`."""
+    s, m = one_term(ya, d, c, prod)
+    return to_x(a, b - a, s, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pair_x(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float,
+           prod: bool) -> tuple:
+    """``(2 A_x, 6 M_x)`` on ``[a, b]`` of two overlapping clipped terms ``yak + dk t``, ``t = (x - a) / (b - a)``.
+
+    A falling and a rising term (the fuzzy-partition case) take the closed forms
+    above; any other pair goes through :func:`two_terms`.
+    """
+    if d1 > 0.0 and d2 < 0.0:  # put the falling term first
+        ya1, d1, c1, ya2, d2, c2 = ya2, d2, c2, ya1, d1, c1
+    if d1 < 0.0 and d2 > 0.0:
+        if prod:
+            s, m = fall_rise_prod(ya1, d1, ya2, d2, c1, c2)
+        else:
+            t5 = (ya2 - ya1) / (d1 - d2)
+            s, m = fall_rise_min(ya1, d1, 1.0 / d1, ya2, d2, 1.0 / d2, ya1 + d1 * t5, c1, c2)
+        return to_x(a, b - a, s, m)
+    if prod:
+        pa, pm = two_terms(a, b, c1 * ya1, c1 * d1, np.inf, c2 * ya2, c2 * d2, np.inf, True)
+    else:
+        pa, pm = two_terms(a, b, ya1, d1, c1, ya2, d2, c2, False)
+    return 2.0 * pa, pm
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
     """Exact centroid of output ``o`` (fast lane); NaN when the set is empty."""
     fi = I[H_FAST_I]
@@ -240,8 +373,9 @@ def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
             w = F[o_fire + r]
             c = F[o_lev + t]
             F[o_lev + t] = w if w > c else c
-    area = 0.0
-    mom = 0.0
+    # twice the area and six times the moment (the closed forms' natural scale)
+    area2 = 0.0
+    mom6 = 0.0
     for k in range(k0, k1):
         e0 = I[ent_first + k]
         e1 = I[ent_first + k + 1]
@@ -259,20 +393,11 @@ def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
                 ya2 = F[fya + e0 + 1]
                 d2 = F[fyb + e0 + 1] - ya2
                 c2 = F[o_lev + I[ent + e0 + 1]]
+                ps, pm = pair_x(a, b, ya1, d1, c1, ya2, d2, c2, prod)
             else:
-                ya2 = 0.0
-                d2 = 0.0
-                c2 = 0.0
-            if prod:
-                ya1 = c1 * ya1
-                d1 = c1 * d1
-                c1 = np.inf
-                ya2 = c2 * ya2
-                d2 = c2 * d2
-                c2 = np.inf if e1 - e0 == 2 else 0.0
-            pa, pm = two_terms(a, b, ya1, d1, c1, ya2, d2, c2, prod)
-            area += pa
-            mom += pm
+                ps, pm = one_term_x(a, b, ya1, d1, c1, prod)
+            area2 += ps
+            mom6 += pm
             continue
         # more terms overlap: the terms alive here, as linear functions with clip levels
         n = 0
@@ -351,13 +476,13 @@ def fast_centroid(I: np.ndarray, F: np.ndarray, o: int) -> float:
                         fb = g
             w = xb - xa
             if w > 0.0:
-                area += 0.5 * w * (fa + fb)
-                mom += w * (fa * (2.0 * xa + xb) + fb * (xa + 2.0 * xb))
+                area2 += w * (fa + fb)
+                mom6 += w * (fa * (2.0 * xa + xb) + fb * (xa + 2.0 * xb))
             xa = xb
             fa = fb
-    if area <= 0.0:
+    if area2 <= 0.0:
         return np.nan
-    return mom / (6.0 * area)
+    return mom6 / (3.0 * area2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
