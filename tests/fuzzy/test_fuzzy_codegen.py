@@ -16,11 +16,15 @@ import numpy as np
 import pytest
 
 from uvms.errors import UVMSError
-from uvms.fuzzy import FIS, Rule, Term, Variable
-from uvms.fuzzy import _codegen
+from uvms.fuzzy import FIS, Rule, Term, Variable, _codegen
 from uvms.fuzzy import _kernel as K
 from uvms.fuzzy import _kfast as KF
-from uvms.fuzzy.compiled import GENERATED_BATCH_MIN, CompiledFIS, batch_function, build_data
+from uvms.fuzzy.compiled import (
+    GENERATED_BATCH_MIN,
+    CompiledFIS,
+    batch_function,
+    build_data,
+)
 
 
 def _closed_form(a, b, ya1, d1, c1, ya2, d2, c2, prod):

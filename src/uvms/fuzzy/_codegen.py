@@ -24,6 +24,7 @@ instead of 5 s).
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
@@ -106,7 +107,7 @@ def _interval_call(a: float, b: float, ents: list[tuple[int, float, float]], pro
     return f"{inner}\n    ps, pm = to_x({r(a)}, {r(b - a)}, ps, pm)"
 
 
-def _emit_trapezoid(emit, name: str, x: str, p: tuple, low: float, high: float) -> None:  # noqa: ANN001
+def _emit_trapezoid(emit: Callable[[str], None], name: str, x: str, p: tuple, low: float, high: float) -> None:
     """Code for ``name = trapmf(x, p)`` with ``x`` already clipped to ``[low, high]``.
 
     The values are bitwise those of :func:`uvms.fuzzy._kfast.fast_fire`: a
