@@ -26,7 +26,7 @@ import uvms
 import uvms.scenarios
 from uvms.fuzzy import paper_fis
 from uvms.model import paper_4dof
-from uvms.sim.run import reference_rows
+from uvms.sim import reference_rows
 
 
 def best_of(fn, repeat: int = 7) -> tuple[float, float, object]:

@@ -15,7 +15,7 @@ from typing import Any
 __version__ = "0.1.0"
 
 _LAZY = {
-    "run": ("uvms.sim", "run"),
+    "run": ("uvms.runner", "run"),
     "sweep": ("uvms.sweep", "sweep"),
 }
 

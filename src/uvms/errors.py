@@ -8,6 +8,8 @@ prints that line and exits with status 2 instead of showing a traceback.
 
 from __future__ import annotations
 
+__all__ = ["UVMSError", "ConfigError", "FileFormatError"]
+
 
 class UVMSError(Exception):
     """Base class of every user-facing uvms error."""

@@ -13,6 +13,8 @@ import numpy as np
 
 from uvms.errors import ConfigError
 
+__all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state"]
+
 
 def check_real(field: str, value: object) -> float:
     """Return ``value`` as a finite float or raise :class:`ConfigError`.

@@ -1,17 +1,30 @@
 """Result-like stand-ins built from closed-form signals, for testing files, figures and reports
-without the simulator.  The metrics are computed here independently of uvms.analysis.metrics
-(plain NumPy, trapezoidal integrals) following the contract of docs/architecture.md."""
+without the simulator.
+
+Only the physics is synthetic.  Each fake run carries a real resolved scenario
+(``uvms.scenarios.load(name, overrides).to_dict()``: controller type, ``L``, ``M̄``,
+transient, settling band are the shipped ones) and real metrics
+(:func:`uvms.metrics.compute_metrics`, the definitions the simulator uses).  The signals
+are closed forms with known behaviour: ``q`` approaches the paper's references (Eq. 33)
+at rate ``decay``; a Fig. 9-like SMC run has a pitch excursion on [2, 5] s and a joint
+drift after 3 s; a diverging run stops early.
+
+:func:`fake_run` has the signature of :func:`uvms.runner.run`, so CLI tests monkeypatch
+``uvms.runner.run`` with it and keep the real scenario loader.
+"""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from uvms.errors import ConfigError
+from uvms.metrics import compute_metrics
+from uvms.model import MODELS
+from uvms.scenarios import Scenario, load
 
-NAMES = ("x", "z", "pitch", "joint")
+MODEL = "paper-4dof"
+NAMES = MODELS[MODEL].coordinates  # ("x", "z", "pitch", "joint")
 
 
 @dataclass
@@ -32,43 +45,24 @@ class FakeResult:
     qd_ref: np.ndarray | None = None
 
 
-def _trapz(y, t):
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
+def has_fuzzy_tuner(scenario: dict) -> bool:
+    """Whether the scenario's controller is wrapped by the fuzzy gain tuner."""
+    tuner = scenario["controller"].get("tuner")
+    return isinstance(tuner, dict) and tuner.get("type") == "fuzzy"
 
 
-def contract_metrics(t, q, q_ref, tau, names, transient, diverged=False, diverged_at=None):
-    """The per-dof metrics of the Result contract, computed plainly."""
-    dofs = {}
-    after = t >= transient
-    for i, name in enumerate(names):
-        e = q_ref[:, i] - q[:, i]
-        band = 0.02 * max(1e-12, float(np.max(np.abs(e))))
-        outside = np.nonzero(np.abs(e) > band)[0]
-        settle = float(t[outside[-1] + 1]) if outside.size and outside[-1] + 1 < t.size else (
-            0.0 if not outside.size else None)
-        dofs[name] = {
-            "rmse": math.sqrt(_trapz(e**2, t) / (t[-1] - t[0])),
-            "iae": _trapz(np.abs(e), t),
-            "ise": _trapz(e**2, t),
-            "itae": _trapz(t * np.abs(e), t),
-            "max_abs_error": float(np.max(np.abs(e))),
-            "rmse_after_transient": math.sqrt(_trapz(e[after] ** 2, t[after]) / (t[-1] - transient)),
-            "max_abs_error_after_transient": float(np.max(np.abs(e[after]))),
-            "energy": _trapz(tau[:, i] ** 2, t),
-            "total_variation": float(np.sum(np.abs(np.diff(tau[:, i])))),
-            "settling_time": settle,
-        }
-    return {"dofs": dofs, "transient": transient, "diverged": diverged, "diverged_at": diverged_at}
+def sample_period(scenario: dict, dt: float = 0.01) -> float:
+    """Spacing of the fake record: a whole number of recorded control periods near ``dt``."""
+    period = scenario["controller"]["L"] * scenario["sim"]["record_every"]
+    return period * max(1, round(dt / period))
 
 
-def make_result(name="fake", duration=10.0, dt=0.01, fuzzy=True, smc_like=False,
-                diverge_at=None, L=0.001, M_bar=(0.7, 0.7, 0.1, 0.1), decay=1.0):
-    """A 4-DOF run: q approaches the paper's references with rate ``decay``.
-
-    ``smc_like`` adds a pitch excursion on [2, 5] s and a joint drift after 3 s (what the
-    paper's Fig. 9 shows); ``diverge_at`` truncates the record there and marks divergence.
-    """
-    t = np.arange(0.0, duration + dt / 2, dt)
+def result_from_scenario(scenario: dict, *, decay: float = 1.0, smc_like: bool = False,
+                         diverge_at: float | None = None, dt: float = 0.01) -> FakeResult:
+    """A fake 4-DOF run of a resolved scenario dict (see the module docstring)."""
+    assert scenario["plant"]["model"] == MODEL, scenario["plant"]["model"]
+    step = sample_period(scenario, dt)
+    t = np.arange(int(round(scenario["duration"] / step)) + 1) * step
     ref = np.stack([np.sin(t), np.cos(t), np.pi * (1 - np.exp(-t / 2)),
                     np.pi * (1 - np.exp(-t / 2))], axis=1)
     q = ref * (1 - np.exp(-decay * t))[:, None]
@@ -77,58 +71,53 @@ def make_result(name="fake", duration=10.0, dt=0.01, fuzzy=True, smc_like=False,
         q[:, 2] += 1.5 * bump
         q[:, 3] -= np.where(t > 3, 0.4 * (t - 3), 0.0)
     tau = np.stack([np.cos(3 * t) * (1 + 5 * np.exp(-5 * t))] * 4, axis=1)
-    k = (np.abs(np.sin(10 * t)) * np.exp(-t))[:, None] * np.ones(4) if fuzzy else np.full((t.size, 4), np.nan)
+    if has_fuzzy_tuner(scenario):
+        k = (np.abs(np.sin(10 * t)) * np.exp(-t))[:, None] * np.ones(4)
+    else:
+        k = np.full((t.size, 4), np.nan)
     diverged = diverge_at is not None
     if diverged:
-        keep = t <= diverge_at + dt / 2
+        keep = t <= diverge_at + step / 2
         t, ref, q, tau, k = t[keep], ref[keep], q[keep], tau[keep], k[keep]
-    transient = 2.0 if duration > 2.0 else duration / 2
-    metrics = contract_metrics(t, q, ref, tau, NAMES, transient, diverged,
-                               float(t[-1]) if diverged else None)
-    scenario = {"name": name, "description": "synthetic", "duration": duration, "seed": 1,
-                "plant": {"model": "paper-4dof", "m_l": 20.0},
-                "controller": {"type": "tdc-tsm-fuzzy" if fuzzy else "smc", "L": L,
-                               "M_bar": list(M_bar), "k_D": 20.0, "k_P": 5.0},
-                "disturbance": {"type": "none"}, "metrics": {"transient": transient}}
-    return FakeResult(NAMES, t, q, ref, tau, k, metrics, scenario, diverged,
-                      float(t[-1]) if diverged else None,
-                      f"diverged at t={t[-1]:.3f} s" if diverged else "")
+    at = float(t[-1]) if diverged else None
+    cfg = scenario["metrics"]
+    metrics = compute_metrics(t, q, ref, tau, NAMES, transient=cfg["transient"], period=step,
+                              band=cfg["settling_band"], diverged=diverged, diverged_at=at)
+    message = (f"diverged: |q| exceeded 1000 at t = {at:.4g} s" if diverged
+               else f"completed {scenario['duration']:g} s")
+    return FakeResult(NAMES, t, q, ref, tau, k, metrics, scenario, diverged, at, message)
 
 
-KNOWN = {"paper-fig9-smc": dict(fuzzy=False, smc_like=True),
-         "paper-tdc": dict(fuzzy=False, decay=0.3),
+def make_result(scenario: str = "paper-fig10", overrides: dict | None = None, *,
+                name: str | None = None, duration: float | None = None, **signal) -> FakeResult:
+    """A fake run of a shipped scenario; ``name`` and ``duration`` are overrides too."""
+    overrides = dict(overrides or {})
+    if name is not None:
+        overrides["name"] = name
+    if duration is not None:
+        overrides["duration"] = duration
+    return result_from_scenario(load(scenario, overrides).to_dict(), **signal)
+
+
+#: Signal of each shipped scenario's fake run; ``diverge_frac``: diverges at that
+#: fraction of the duration (the literal Fig. 11).
+KNOWN = {"paper-fig9-smc": dict(smc_like=True),
+         "paper-tdc": dict(decay=0.3),
          "paper-fig10": dict(decay=0.5),
-         "paper-fig10-calibrated": dict(decay=3.0, M_bar=(100.0, 100.0, 1000.0, 5.0)),
-         "paper-fig11": dict(L=0.007, diverge_at=6.0),
-         "paper-fig11-calibrated": dict(L=0.007, decay=2.0, M_bar=(100.0, 100.0, 1000.0, 5.0))}
+         "paper-fig10-calibrated": dict(decay=3.0),
+         "paper-fig11": dict(diverge_frac=0.6),
+         "paper-fig11-calibrated": dict(decay=2.0)}
 
 
-def fake_resolve(scenario, overrides):
-    """Stand-in for the scenario loader: known names, ``duration`` and ``controller.L``."""
-    if scenario not in KNOWN:
-        raise ConfigError("scenario", f"unknown scenario {scenario!r}", ", ".join(KNOWN))
-    out = {"name": scenario, "duration": 10.0, "controller": {"L": KNOWN[scenario].get("L", 0.001)}}
-    for item in overrides:
-        key, _, value = item.partition("=")
-        if key not in ("duration", "controller.L"):
-            raise ConfigError(key, "unknown key", "duration, controller.L")
-        try:
-            x = float(value)
-        except ValueError:
-            raise ConfigError(key, f"must be a number, got {value!r}") from None
-        if x <= 0:
-            raise ConfigError(key, f"out of range, got {x:g}", "(0, inf)")
-        if key == "duration":
-            out["duration"] = x
-        else:
-            out["controller"]["L"] = x
-    return out
-
-
-def fake_simulate(scenario, overrides, label="", progress=True):
-    res = fake_resolve(scenario, overrides)
-    opts = dict(KNOWN[scenario])
-    opts["L"] = res["controller"]["L"]
-    if opts.get("diverge_at") and opts["diverge_at"] >= res["duration"]:
-        opts["diverge_at"] = res["duration"] * 0.6
-    return make_result(scenario, duration=res["duration"], **opts)
+def fake_run(scenario, overrides=None, *, progress=None) -> FakeResult:
+    """Stand-in for :func:`uvms.runner.run`: the real loader, synthetic physics."""
+    sc = scenario if isinstance(scenario, Scenario) and not overrides else load(scenario, overrides)
+    d = sc.to_dict()
+    opts = dict(KNOWN[d["name"]])
+    frac = opts.pop("diverge_frac", None)
+    if frac is not None:
+        opts["diverge_at"] = frac * d["duration"]
+    if progress is not None:
+        for done in (0, 50, 100):
+            progress(done, 100)
+    return result_from_scenario(d, **opts)

@@ -28,13 +28,36 @@ def _one_line_error(text, *words):
 
 
 def _trapz(y, t):
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+    """Trapezoid rule, written out (the error integrals of uvms.metrics)."""
+    return float(np.sum((y[1:] + y[:-1]) / 2 * np.diff(t)))
+
+
+def _zoh_energy(tau, t, last_hold):
+    """Left rectangles of a zero-order-held torque: each sample held until the next one,
+    the last one for one recorded control period (the torque integrals of uvms.metrics)."""
+    widths = np.append(np.diff(t), last_hold)
+    return float(np.sum(tau**2 * widths))
+
+
+def _settling_time(t, e, band):
+    """First sample time from which |e| <= band to the end of the record (None: never)."""
+    inside = np.abs(e) <= band
+    if not inside[-1]:
+        return None
+    k = len(e)
+    while k > 0 and inside[k - 1]:
+        k -= 1
+    return float(t[k])
+
+
+TIGHT = dict(rel=1e-12, abs=1e-300)  # the CSV holds the recorded floats exactly (%.17g)
 
 
 @pytest.fixture(scope="module")
 def fig10_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("fig10")
     assert main(["run", "paper-fig10", "--out", str(out), "--set", "duration=1.0",
+                 "--set", "metrics.transient=0.4", "--set", "metrics.settling_band=0.05",
                  "--no-progress"]) == 0
     return out
 
@@ -59,16 +82,30 @@ def test_run_files_are_consistent(fig10_run):
 
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["diverged"] is False and metrics["diverged_at"] is None
+    transient, band = scen["metrics"]["transient"], scen["metrics"]["settling_band"]
+    assert metrics["transient"] == transient == 0.4
+    after = t >= transient
+    assert 0 < after.sum() < t.size
     for i, dof in enumerate(NAMES):
         m = metrics["dofs"][dof]
-        assert set(m) >= {"rmse", "iae", "ise", "itae", "max_abs_error", "rmse_after_transient",
+        ei, taui = e[:, i], tau[:, i]
+        assert set(m) == {"rmse", "iae", "ise", "itae", "max_abs_error", "rmse_after_transient",
                           "max_abs_error_after_transient", "energy", "total_variation",
                           "settling_time"}
-        assert m["max_abs_error"] == pytest.approx(np.max(np.abs(e[:, i])), rel=1e-12)
-        assert m["iae"] == pytest.approx(_trapz(np.abs(e[:, i]), t), rel=2e-2, abs=1e-9)
-        assert m["rmse"] == pytest.approx(math.sqrt(_trapz(e[:, i] ** 2, t) / t[-1]), rel=2e-2)
-        assert m["energy"] == pytest.approx(_trapz(tau[:, i] ** 2, t), rel=2e-2)
-        assert m["total_variation"] == pytest.approx(np.sum(np.abs(np.diff(tau[:, i]))), rel=2e-2)
+        assert m["max_abs_error"] == np.max(np.abs(ei))
+        assert m["max_abs_error_after_transient"] == np.max(np.abs(ei[after]))
+        assert m["rmse"] == pytest.approx(math.sqrt(np.mean(ei**2)), **TIGHT)
+        assert m["rmse_after_transient"] == pytest.approx(math.sqrt(np.mean(ei[after] ** 2)),
+                                                          **TIGHT)
+        assert m["iae"] == pytest.approx(_trapz(np.abs(ei), t), **TIGHT)
+        assert m["ise"] == pytest.approx(_trapz(ei**2, t), **TIGHT)
+        assert m["itae"] == pytest.approx(_trapz(t * np.abs(ei), t), **TIGHT)
+        assert m["energy"] == pytest.approx(_zoh_energy(taui, t, L * every), **TIGHT)
+        assert m["total_variation"] == pytest.approx(np.sum(np.abs(np.diff(taui))), **TIGHT)
+        band_i = band[i] if isinstance(band, list) else band
+        assert m["settling_time"] == _settling_time(t, ei, band_i)
+    settled = [metrics["dofs"][d]["settling_time"] for d in NAMES]
+    assert any(s is not None and s > t[0] for s in settled), settled  # the band is exercised
     for stem in ("tracking", "errors", "tau", "kfuzz"):
         assert (out / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert b"<svg" in (out / f"{stem}.svg").read_bytes()[:2000]

@@ -1,23 +1,25 @@
 """``uvms run / compare / reproduce`` end to end on real files, with a synthetic simulator
-standing in for ``uvms.run`` (closed-form signals with known behaviour: a Fig. 9-like SMC run,
-a diverging literal Fig. 11 run...).  This pins the commands' file handling and the report's
-logic independently of the physics; test_commands.py runs the real simulator."""
+standing in for ``uvms.runner.run`` (closed-form signals with known behaviour: a Fig. 9-like SMC
+run, a diverging literal Fig. 11 run...).  Only the physics is replaced: scenarios go through
+the real loader and metrics through ``uvms.metrics``.  This pins the commands' file handling
+and the report's logic independently of the physics; test_commands.py runs the real simulator."""
 
 import json
 import re
 
 import numpy as np
 import pytest
-from cli_fakes import fake_resolve, fake_simulate
+from cli_fakes import KNOWN, fake_run
 
 import uvms.cli._run as cli_run
+import uvms.runner
+import uvms.scenarios
 from uvms.cli import main
 
 
 @pytest.fixture
 def fake_sim(monkeypatch):
-    monkeypatch.setattr(cli_run, "resolve", fake_resolve)
-    monkeypatch.setattr(cli_run, "SIMULATE", fake_simulate)
+    monkeypatch.setattr(uvms.runner, "run", fake_run)
 
 
 def _one_line_error(capsys, *words):
@@ -53,13 +55,42 @@ def test_run_no_plots_writes_only_data(tmp_path, fake_sim):
                                                            "timeseries.csv"]
 
 
+def test_run_loads_the_scenario_once_and_runs_that(tmp_path, monkeypatch):
+    loads, runs = [], []
+    real_load = uvms.scenarios.load
+
+    def counting_load(*args, **kwargs):
+        sc = real_load(*args, **kwargs)
+        loads.append(sc)
+        return sc
+
+    def recording_run(scenario, overrides=None, *, progress=None):
+        runs.append((scenario, overrides))
+        return fake_run(scenario, overrides, progress=progress)
+
+    monkeypatch.setattr(uvms.scenarios, "load", counting_load)
+    monkeypatch.setattr(uvms.runner, "run", recording_run)
+    assert main(["run", "paper-fig10", "--out", str(tmp_path), "--set", "controller.L=0.002",
+                 "--set", "duration=1", "--no-plots", "--no-progress"]) == 0
+    assert len(loads) == 1 and len(runs) == 1
+    assert runs[0][0] is loads[0] and runs[0][1] is None  # the loaded scenario, as it is
+    assert loads[0].get("controller.L") == 0.002 and loads[0].get("duration") == 1.0
+
+
 @pytest.mark.parametrize("argv, words", [
-    (["run", "no-such-scenario"], ["scenario: unknown scenario 'no-such-scenario'"]),
+    (["run", "no-such-scenario"],
+     ["scenario: no shipped scenario or file named 'no-such-scenario' (allowed: paper-fig10, "]),
     (["run", "paper-fig10", "--set", "duration"], ["--set: expected KEY=VALUE, got 'duration'"]),
-    (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number"]),
-    (["run", "paper-fig10", "--set", "duration=-1"], ["duration: out of range", "allowed"]),
+    (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number, got 'abc'"]),
+    (["run", "paper-fig10", "--set", "duration=-1"],
+     ["duration: out of range, got -1 (allowed: (0, "]),
+    (["run", "paper-fig10", "--set", "controller.wobble=1"],
+     ["controller.wobble: unknown key (allowed: L, M_bar, "]),
     (["compare", "paper-fig10"], ["compare: needs at least two runs"]),
+    (["compare", "paper-fig10", "paper-fig99"],
+     ["scenario: no shipped scenario or file named 'paper-fig99'"]),
     (["reproduce", "--only", "fig99"], ["--only: unknown study 'fig99'"]),
+    (["reproduce", "--set", "controller.L=0"], ["controller.L: out of range, got 0"]),
 ])
 def test_user_errors_are_one_line_and_write_nothing(tmp_path, capsys, fake_sim, argv, words):
     out = tmp_path / "out"
@@ -103,50 +134,54 @@ def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path, capsys, fake_sim):
 
 
 def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatch):
-    def resolve_without_tdc(scenario, overrides):
-        if scenario == "paper-tdc":
-            raise cli_run.ConfigError("scenario", "no shipped scenario named 'paper-tdc'")
-        return fake_resolve(scenario, overrides)
-
-    monkeypatch.setattr(cli_run, "resolve", resolve_without_tdc)
+    # A study whose scenario is not shipped (e.g. removed from the data folder) is
+    # reported as "not run" with the loader's own message, not a user error.
+    monkeypatch.setattr(cli_run, "REPRODUCE_RUNS", cli_run.REPRODUCE_RUNS + ("paper-fig12",))
     out = tmp_path / "rep"
-    only = ["paper-fig9-smc", "paper-tdc", "paper-fig11", "paper-fig11-calibrated"]
+    only = ["paper-fig9-smc", "paper-fig12", "paper-fig11", "paper-fig11-calibrated"]
     argv = ["reproduce", "--out", str(out), "--set", "duration=6", "--no-progress"]
     for name in only:
         argv += ["--only", name]
     assert main(argv) == 1  # a study could not be started: reported, status 1
-    assert "paper-tdc: not run" in capsys.readouterr().err
+    missing = ("scenario: no shipped scenario or file named 'paper-fig12' (allowed: "
+               "paper-fig10, ")
+    assert f"paper-fig12: not run: {missing}" in capsys.readouterr().err
     for name in ("paper-fig9-smc", "paper-fig11", "paper-fig11-calibrated"):
         assert (out / name / "timeseries.csv").is_file(), name
         assert (out / name / "tracking.png").is_file(), name
-    assert not (out / "paper-fig10").exists()
+    assert not (out / "paper-fig10").exists() and not (out / "paper-fig12").exists()
     md = (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    assert "| `paper-fig11` | tdc-tsm-fuzzy | 0.007 |" in md
-    assert "diverged at t=3.6 s" in md  # the synthetic literal Fig. 11 diverges at 0.6 T
-    assert "not run: scenario: no shipped scenario named 'paper-tdc'" in md
+    ctrl = uvms.scenarios.load("paper-fig11").to_dict()["controller"]
+    assert f"| `paper-fig11` | {ctrl['type']} | {ctrl['L']:.4g} |" in md
+    fig11 = json.loads((out / "paper-fig11" / "metrics.json").read_text())
+    at = fig11["diverged_at"]  # the synthetic literal Fig. 11 diverges at 0.6 T
+    assert fig11["diverged"] and at == pytest.approx(KNOWN["paper-fig11"]["diverge_frac"] * 6,
+                                                    abs=ctrl["L"])
+    assert f"diverged at t={at:.4g} s" in md
+    assert f"not run: {missing}" in md
     assert "### C1 (Fig. 9)" in md and "**Verdict:** reproduced." in md  # Fig. 9-like SMC
     assert all(s.startswith("data:") for s in re.findall(r'src="([^"]*)"', page))
     assert page.count("<img") == 3 + 4 + 4 + 2  # run panels (SMC has no k_fuzz) + 2 overlays
 
 
 def test_progress_callback_drives_the_bar(monkeypatch):
-    """``simulate`` hands uvms.run a progress(done, total) callback; the bar counts
-    simulated seconds."""
-    import uvms.sim
-
+    """``simulate`` hands uvms.runner.run the loaded scenario and a progress(done, total)
+    callback; the bar counts simulated seconds."""
     seen = {}
 
     def run(scenario, overrides=None, *, progress=None):
-        for k in (0, 250, 1000):
+        for k in (0, 250, 1000) if progress is not None else ():
             progress(k, 1000)
-        seen["bar"] = progress
+        seen["scenario"], seen["bar"] = scenario, progress
         return "result"
 
-    monkeypatch.setattr(uvms.sim, "run", run)
-    monkeypatch.setattr(cli_run, "resolve", lambda s, o: {"duration": 4.0})
-    assert cli_run.simulate("paper-fig10", [], progress=True) == "result"
+    monkeypatch.setattr(uvms.runner, "run", run)
+    sc = cli_run.load_scenario("paper-fig10", ["duration=4"])
+    assert cli_run.simulate(sc, progress=True) == "result"
+    assert seen["scenario"] is sc
     assert seen["bar"].done == pytest.approx(4.0)
+    assert cli_run.simulate(sc, progress=False) == "result" and seen["bar"] is None
     bar = cli_run._Progress("x", 2.0, enabled=True)
     bar(0.5)  # a bare fraction is accepted too
     assert bar.done == pytest.approx(1.0)

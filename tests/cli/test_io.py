@@ -41,7 +41,7 @@ def test_toml_writer_rejects_unsupported_values_naming_the_field():
 
 
 def test_write_and_read_run_round_trip(tmp_path):
-    res = make_result("roundtrip", duration=3.0, dt=0.01)
+    res = make_result(name="roundtrip", duration=3.0, dt=0.01)
     paths = io.write_run(res, tmp_path / "run")
     assert set(paths) == {"timeseries", "metrics", "scenario"}
 
@@ -62,7 +62,7 @@ def test_write_and_read_run_round_trip(tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["dofs"] == json.loads(json.dumps(res.metrics["dofs"]))
     assert metrics["diverged"] is False and metrics["diverged_at"] is None
-    assert metrics["message"] == ""
+    assert metrics["message"] == res.message == "completed 3 s"
     assert back.metrics == metrics and back.diverged is False
 
     scen = tomllib.loads((tmp_path / "run" / "scenario.toml").read_text())
@@ -74,7 +74,7 @@ def test_write_and_read_run_round_trip(tmp_path):
 
 
 def test_kfuzz_is_nan_without_fuzzy_tuner_and_nan_metrics_become_null(tmp_path):
-    res = make_result("nofuzz", duration=1.0, fuzzy=False)
+    res = make_result("paper-tdc", name="nofuzz", duration=1.0)
     res.metrics["dofs"]["x"]["settling_time"] = math.nan
     io.write_run(res, tmp_path)
     back = io.read_run(tmp_path)
@@ -85,16 +85,16 @@ def test_kfuzz_is_nan_without_fuzzy_tuner_and_nan_metrics_become_null(tmp_path):
 
 
 def test_diverged_run_is_written_with_its_time(tmp_path):
-    res = make_result("div", duration=10.0, diverge_at=4.0)
+    res = make_result(name="div", duration=10.0, diverge_at=4.0)
     io.write_run(res, tmp_path)
     back = io.read_run(tmp_path)
     assert back.diverged and back.diverged_at == pytest.approx(4.0)
     assert back.t[-1] == pytest.approx(4.0)
-    assert back.message.startswith("diverged at t=")
+    assert back.message == res.message and back.message.startswith("diverged")
 
 
 def test_failed_write_keeps_previous_file_and_leaves_no_temporary(tmp_path, monkeypatch):
-    res = make_result("first", duration=1.0)
+    res = make_result(name="first", duration=1.0)
     io.write_run(res, tmp_path)
     before = (tmp_path / "timeseries.csv").read_bytes()
 
@@ -105,14 +105,14 @@ def test_failed_write_keeps_previous_file_and_leaves_no_temporary(tmp_path, monk
 
     monkeypatch.setattr(io.np, "savetxt", broken_savetxt)
     with pytest.raises(OSError, match="disk full"):
-        io.write_run(make_result("second", duration=2.0), tmp_path)
+        io.write_run(make_result(name="second", duration=2.0), tmp_path)
     assert (tmp_path / "timeseries.csv").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "scenario.toml",
                                                            "timeseries.csv"]
 
 
 def test_written_files_have_ordinary_permissions(tmp_path):
-    io.write_run(make_result("perm", duration=1.0), tmp_path)
+    io.write_run(make_result(name="perm", duration=1.0), tmp_path)
     mode = (tmp_path / "metrics.json").stat().st_mode & 0o777
     assert mode & 0o044  # readable by others (mkstemp alone would give 0600)
 
@@ -130,7 +130,7 @@ def test_prepare_out_dir_errors_are_one_line(tmp_path):
 def test_read_run_rejects_missing_and_malformed_files(tmp_path):
     with pytest.raises(FileFormatError, match="not a uvms run folder: timeseries.csv missing"):
         io.read_run(tmp_path)
-    io.write_run(make_result("ok", duration=1.0), tmp_path)
+    io.write_run(make_result(name="ok", duration=1.0), tmp_path)
     (tmp_path / "timeseries.csv").write_text("time,q_x\n0,1\n")
     with pytest.raises(FileFormatError, match=r"timeseries\.csv:1: header must start"):
         io.read_run(tmp_path)

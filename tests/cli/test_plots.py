@@ -17,7 +17,7 @@ def _check_png_svg(path_stem):
 
 
 def test_run_figures_follow_the_paper_panels(tmp_path):
-    res = make_result("fig", duration=4.0)
+    res = make_result(name="fig", duration=4.0)
     written = plots.plot_run(res, tmp_path, title="fig")
     assert sorted(p.name for p in written) == sorted(
         f"{s}.{f}" for s in ("tracking", "errors", "tau", "kfuzz") for f in ("png", "svg"))
@@ -36,12 +36,12 @@ def test_run_figures_follow_the_paper_panels(tmp_path):
 
 
 def test_no_fuzzy_panel_without_fuzzy_gains(tmp_path):
-    written = plots.plot_run(make_result("smc", duration=2.0, fuzzy=False), tmp_path)
+    written = plots.plot_run(make_result("paper-fig9-smc", duration=2.0), tmp_path)
     assert {p.stem for p in written} == {"tracking", "errors", "tau"}
 
 
 def test_figures_are_byte_identical_on_rerun(tmp_path):
-    res = make_result("same", duration=2.0)
+    res = make_result(name="same", duration=2.0)
     (tmp_path / "a").mkdir()
     plots.plot_run(res, tmp_path / "a")
     (tmp_path / "b").mkdir()
@@ -51,7 +51,7 @@ def test_figures_are_byte_identical_on_rerun(tmp_path):
 
 
 def test_figures_of_a_diverged_run_read_back_from_disk(tmp_path):
-    io.write_run(make_result("div", duration=10.0, diverge_at=3.0), tmp_path)
+    io.write_run(make_result(name="div", duration=10.0, diverge_at=3.0), tmp_path)
     run = io.read_run(tmp_path)
     written = plots.plot_run(run, tmp_path)
     assert written and all(p.stat().st_size > 0 for p in written)
@@ -62,8 +62,8 @@ def test_figures_of_a_diverged_run_read_back_from_disk(tmp_path):
 
 
 def test_compare_overlays_every_run(tmp_path):
-    runs = [make_result("a", duration=2.0), make_result("b", duration=2.0, decay=3.0),
-            make_result("c", duration=2.0, fuzzy=False)]
+    runs = [make_result(name="a", duration=2.0), make_result(name="b", duration=2.0, decay=3.0),
+            make_result("paper-tdc", name="c", duration=2.0)]
     written = plots.plot_compare(runs, ["a", "b", "c"], tmp_path)
     assert {p.name for p in written} >= {"compare_tracking.png", "compare_tracking.svg",
                                          "compare_errors.png", "compare_kfuzz.svg"}

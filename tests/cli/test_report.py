@@ -60,31 +60,31 @@ def test_m_bar_shapes():
 
 
 def test_smc_claim_detected_on_an_fig9_like_run_and_not_on_a_tracking_run():
-    measured, verdict = report.claim_smc(make_result("smc", smc_like=True, fuzzy=False))
+    measured, verdict = report.claim_smc(make_result("paper-fig9-smc", smc_like=True))
     assert verdict == "reproduced"
     assert any("temporary excursion between 2 and 5 s: yes" in m for m in measured)
     assert any("leaves its reference after 3 s: yes" in m for m in measured)
-    measured, verdict = report.claim_smc(make_result("good", decay=4.0))
+    measured, verdict = report.claim_smc(make_result(name="good", decay=4.0))
     assert verdict == "not reproduced"
 
 
 def test_tracking_and_speed_claims():
-    good, slow = make_result("good", decay=4.0), make_result("slow", decay=2.0)
+    good, slow = make_result(name="good", decay=4.0), make_result(name="slow", decay=2.0)
     assert report.tracks(good)[0]
-    bad = make_result("bad", decay=0.3)
+    bad = make_result(name="bad", decay=0.3)
     ok, failures = report.tracks(bad)
     assert not ok and any(f.startswith("pitch RMSE after transient") for f in failures)
     _, verdict = report.claim_tracks([("good", good), ("bad", bad)])
     assert verdict.startswith("reproduced only by some runs")
     measured, verdict = report.claim_slower([("good", good, "slow", slow)])
     assert verdict == "reproduced", measured
-    div = make_result("div", diverge_at=5.0)
+    div = make_result(name="div", diverge_at=5.0)
     assert not report.tracks(div)[0]
     assert report.status(div) == "diverged at t=5 s"
 
 
 def test_metrics_table_and_summary_show_the_run_values():
-    a, b = make_result("a", decay=1.0), make_result("b", decay=3.0)
+    a, b = make_result(name="a", decay=1.0), make_result(name="b", decay=3.0)
     table = report.metrics_table([a, b], ["run-a", "run-b"])
     lines = table.splitlines()
     assert lines[0].split() == ["metric", "run-a", "run-b"]
@@ -93,18 +93,17 @@ def test_metrics_table_and_summary_show_the_run_values():
     assert values == pytest.approx([a.metrics["dofs"]["pitch"]["rmse_after_transient"],
                                     b.metrics["dofs"]["pitch"]["rmse_after_transient"]], rel=1e-3)
     text = report.summary(a, "a")
-    assert text.splitlines()[0] == "a: ok" and "pitch" in text
+    assert text.splitlines()[0] == f"a: ok — {a.message}" and "pitch" in text
 
 
 def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     from uvms.analysis.plots import plot_run
     from uvms.model import paper_4dof
 
-    runs = {"paper-fig9-smc": make_result("paper-fig9-smc", smc_like=True, fuzzy=False),
+    runs = {"paper-fig9-smc": make_result("paper-fig9-smc", smc_like=True),
             "paper-fig10": make_result("paper-fig10", decay=0.5),
-            "paper-fig10-calibrated": make_result("paper-fig10-calibrated", decay=3.0,
-                                                  M_bar=(100.0, 100.0, 1000.0, 5.0)),
-            "paper-fig11": make_result("paper-fig11", L=0.007, diverge_at=6.0)}
+            "paper-fig10-calibrated": make_result("paper-fig10-calibrated", decay=3.0),
+            "paper-fig11": make_result("paper-fig11", diverge_at=6.0)}
     figures = {}
     for name, r in runs.items():
         (tmp_path / name).mkdir()
@@ -116,14 +115,21 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     # measured values come from the runs
     rmse = runs["paper-fig10"].metrics["dofs"]["pitch"]["rmse_after_transient"]
     assert f"pitch {rmse:.3g} rad" in md
-    assert "diverged at t=6 s" in md and "not run: unknown scenario" in md
+    assert f"diverged at t={runs['paper-fig11'].diverged_at:.4g} s" in md
+    assert "not run: unknown scenario" in md
     # the estimator time constant comes from the model's M(q0): L·M33/M̄33
     M = paper_4dof().mass_matrix(np.zeros(4))
-    assert f"| pitch | {M[2, 2]:.4g} | 0.1 | " in md
-    assert f"| {0.001 * M[2, 2] / 0.1:.3g} |" in md
-    assert f"| {0.007 * M[2, 2] / 0.1:.3g} |" in md
+    lit, cal = (runs[n].scenario["controller"] for n in ("paper-fig10", "paper-fig10-calibrated"))
+    L11 = runs["paper-fig11"].scenario["controller"]["L"]
+    assert lit["M_bar"][2] == runs["paper-fig11"].scenario["controller"]["M_bar"][2]
+    assert f"| pitch | {M[2, 2]:.4g} | {lit['M_bar'][2]:.4g} | " in md
+    assert f"| {lit['L'] * M[2, 2] / lit['M_bar'][2]:.3g} |" in md
+    assert f"| {L11 * M[2, 2] / lit['M_bar'][2]:.3g} |" in md
     # calibrated vs literal differences are derived from the scenarios
-    assert "`controller.M_bar` [0.7, 0.7, 0.1, 0.1] → [100, 100, 1000, 5]" in md
+    assert lit["M_bar"] != cal["M_bar"]
+    vec = "[{}]".format
+    assert (f"`controller.M_bar` {vec(', '.join(f'{x:.4g}' for x in lit['M_bar']))} → "
+            f"{vec(', '.join(f'{x:.4g}' for x in cal['M_bar']))}") in md
     for cid in ("C1", "C2", "C3", "C4", "C5"):
         assert f"### {cid}" in md and f"<h3>{cid}" in page
     # every image is embedded; nothing external is loaded
@@ -166,3 +172,38 @@ def test_markdown_subset_to_html():
             "<td>x | y</td></tr></tbody></table>") in page
     assert "<pre><code>x &lt; 1</code></pre>" in page
     assert "<ul><li>one more</li><li>two</li></ul>" in page
+
+
+def test_units_come_from_the_model_registry_also_for_runs_read_back(tmp_path):
+    from types import SimpleNamespace
+
+    from uvms.analysis import angular_flags, io, is_angular
+    from uvms.model import MODELS
+
+    res = make_result("paper-fig10", duration=1.0)
+    assert angular_flags(res) == MODELS["paper-4dof"].angular == (False, False, True, True)
+    io.write_run(res, tmp_path)
+    assert angular_flags(io.read_run(tmp_path)) == MODELS["paper-4dof"].angular
+    eight = MODELS["paper-8dof"]
+    run8 = SimpleNamespace(names=eight.coordinates, scenario={"plant": {"model": "paper-8dof"}})
+    assert angular_flags(run8) == eight.angular
+    assert [report.unit(d, run8) for d in ("z", "yaw", "q2")] == ["m", "rad", "rad"]
+    # no scenario: looked up over every registered model; unknown names are angles
+    bare = SimpleNamespace(names=("x", "roll", "joint", "elbow"), scenario={})
+    assert angular_flags(bare) == (False, True, True, True)
+    assert is_angular("y") is False and report.unit("pitch") == "rad"
+    assert report.threshold("x") == report.ACCEPTABLE_RMSE["linear"]
+
+
+def test_model_for_builds_the_scenarios_plant_through_the_registry():
+    from uvms.errors import ConfigError
+    from uvms.model import paper_4dof
+
+    q = np.array([0.1, -0.2, 0.3, 0.4])
+    model = report.model_for({"plant": {"model": "paper-4dof", "m_l": 25.0, "q0": [0.0] * 4}})
+    np.testing.assert_array_equal(model.mass_matrix(q), paper_4dof(m_l=25.0).mass_matrix(q))
+    assert not np.allclose(model.mass_matrix(q), paper_4dof().mass_matrix(q))
+    with pytest.raises(ConfigError, match=r"^plant\.model: unknown model 'paper-3dof'"):
+        report.model_for({"plant": {"model": "paper-3dof"}})
+    with pytest.raises(ConfigError, match=r"^plant: missing"):
+        report.model_for({})

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uvms.control import (PID, REGISTRY, SMC, TDC, TDCTSMPID, ComputedTorque, FuzzyGainTuner,
-                          build_controller, tde_time_constant)
+                          build_controller, build_tuner, tde_time_constant)
 from uvms.errors import ConfigError
 from uvms.fuzzy import paper_fis
 
@@ -15,7 +15,7 @@ def _call(ctrl, n, q, qd, qr, qdr, qddr, Mn=None, nn=None, gain=None, cs=None, k
     cp = ctrl.pack(n)
     cs = np.zeros(ctrl.state_size(n)) if cs is None else cs
     tau = np.zeros(n)
-    ctrl.step_function()(cp, cs, k, k * ctrl.L, ctrl.L, np.asarray(q, float),
+    ctrl.functions()["controller_step"](cp, cs, k, k * ctrl.L, ctrl.L, np.asarray(q, float),
                          np.asarray(qd, float), np.asarray(qr, float), np.asarray(qdr, float),
                          np.asarray(qddr, float), np.zeros((n, n)) if Mn is None else Mn,
                          np.zeros(n) if nn is None else nn,
@@ -69,16 +69,22 @@ def test_smc_and_ctc_use_the_nominal_model():
     assert smc.needs_model and smc.nominal == "rigid" and ctc.nominal == "full"
 
 
-def test_fuzzy_tuner_wraps_any_tunable_controller():
-    for kind, cfg in (("pid", {}), ("smc", {}), ("tdc-tsm-pid", {})):
-        ctrl = build_controller({"type": kind, "L": 0.002, **cfg,
-                                 "tuner": {"type": "fuzzy"}}, 4)
-        assert isinstance(ctrl, FuzzyGainTuner) and ctrl.base.type_name == kind
-        assert ctrl.step_function() is ctrl.base.step_function()
-        assert ctrl.tuner_parts() is ctrl
+def test_fuzzy_tuner_tunes_any_tunable_controller():
+    for kind in ("pid", "smc", "tdc-tsm-pid"):
+        cfg = {"type": kind, "L": 0.002, "tuner": {"type": "fuzzy"}}
+        ctrl = build_controller(cfg, 4)
+        tuner = build_tuner(cfg, ctrl, 4)
+        assert ctrl.type_name == kind and isinstance(tuner, FuzzyGainTuner)
+        assert tuner.kind == "tuner" and set(tuner.functions()) == {"tuner_features",
+                                                                    "tuner_kernel"}
+        # λ of the tuner's surface defaults to the controller's own λ where it has one
+        lam = ctrl.surface_lambda or (5.0,) * 4
+        assert tuner.lam == lam
     for kind in ("tdc", "ctc"):
-        with pytest.raises(ConfigError, match="controller.tuner"):
-            build_controller({"type": kind, "tuner": {"type": "fuzzy"}}, 4)
+        cfg = {"type": kind, "tuner": {"type": "fuzzy"}}
+        with pytest.raises(ConfigError, match=r"^controller.tuner: controller '\w+' has no gains"):
+            build_tuner(cfg, build_controller(cfg, 4), 4)
+    assert build_tuner({"type": "pid", "tuner": {"type": "none"}}, PID(L=0.001), 4) is None
 
 
 def test_tuner_gain_scales_pid_and_follows_the_fis():
@@ -89,15 +95,15 @@ def test_tuner_gain_scales_pid_and_follows_the_fis():
     sys.path.insert(0, str(Path(__file__).parents[1] / "sim"))
     from plants import LinearPlant
 
-    from uvms.sim import simulate
+    from uvms.sim import ClosedLoop, simulate
 
     pl = LinearPlant(n=1, m=1.0, c=1.0, k=1.0)
     ref = np.array([[1.0, 0, 0, 0, 0, 0]])
     base = PID(L=0.01, K_P=(30.0,), K_I=(1.0,), K_D=(5.0,))
-    tuned = FuzzyGainTuner.wrap(base, {"s_scale": 2.0, "sdot_scale": 20.0,
-                                       "surface": "exact"}, 1)
-    r0 = simulate(pl, base, duration=1.0, reference=ref)
-    r1 = simulate(pl, tuned, duration=1.0, reference=ref)
+    tuner = FuzzyGainTuner.from_config({"s_scale": 2.0, "sdot_scale": 20.0,
+                                        "surface": "exact"}, 1, controller=base)
+    r0 = simulate(ClosedLoop(pl, base, reference=ref), 1.0)
+    r1 = simulate(ClosedLoop(pl, base, reference=ref, tuner=tuner), 1.0)
     assert np.all(np.isnan(r0.k_fuzz)) and np.all(np.isfinite(r1.k_fuzz))
     # Recompute the tuner's inputs from the record and compare k_fuzz with the FIS itself.
     L, lam = 0.01, 5.0

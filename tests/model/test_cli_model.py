@@ -12,7 +12,8 @@ import pytest
 from uvms.cli import main
 from uvms.errors import ConfigError
 from uvms.model import paper_4dof
-from uvms.model.analysis import mass_matrix_bounds, model_by_name, tdc_condition
+from uvms.model import model_by_name
+from uvms.model.analysis import mass_matrix_bounds, tdc_condition
 
 
 def _number(pattern, text):

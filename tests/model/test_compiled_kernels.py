@@ -9,6 +9,7 @@ import sys
 import textwrap
 
 import numpy as np
+from model_helpers import christoffel_coriolis, closed_form_D, closed_form_h, closed_form_M, closed_form_u
 
 from uvms.model import paper_4dof
 
@@ -78,24 +79,52 @@ def test_kernel_passed_to_jitted_loop_is_cached_across_processes(tmp_path):
 
 
 def test_kernels_write_into_given_arrays():
+    """Each kernel fills the array it is given, with values of independent closed forms.
+
+    Oracles (none calls the model code): M, h, D and u written out by hand
+    (``model_helpers``), T = ½ q̇ᵀ M q̇, the Coriolis vector from the Christoffel
+    identity with central differences of the closed-form M, and the forward
+    dynamics through the residual M q̈ + C + D + h − τ.
+    """
     m = paper_4dof()
     k = m.kernels
-    q = np.array([0.1, -0.2, 0.3, 0.4])
-    qd = np.array([0.5, 0.1, -0.3, 0.2])
-    out_n, out_nn = np.full(4, np.nan), np.full((4, 4), np.nan)
-    k.mass_matrix(q, m.p, out_nn)
-    np.testing.assert_array_equal(out_nn, m.mass_matrix(q))
-    for name, args, ref in (
-        ("coriolis", (q, qd), m.coriolis(q, qd)),
-        ("drag", (q, qd), m.drag(q, qd)),
-        ("restoring", (q,), m.restoring(q)),
-        ("forward_dynamics", (q, qd, np.zeros(4)), m.forward_dynamics(q, qd, np.zeros(4))),
-    ):
-        out_n[:] = np.nan
-        getattr(k, name)(*args, m.p, out_n)
-        np.testing.assert_array_equal(out_n, ref)
-    assert k.kinetic_energy(q, qd, m.p) == m.kinetic_energy(q, qd)
-    assert k.potential_energy(q, m.p) == m.potential_energy(q)
+    rng = np.random.default_rng(11)
+    states = [(np.array([0.1, -0.2, 0.3, 0.4]), np.array([0.5, 0.1, -0.3, 0.2]), np.zeros(4))]
+    states += [(rng.uniform(-3, 3, 4), rng.normal(size=4), 100 * rng.normal(size=4)) for _ in range(4)]
+    for q, qd, tau in states:
+        M = closed_form_M(q)
+        c = christoffel_coriolis(closed_form_M, q, qd)
+        d = closed_form_D(qd)
+        h = closed_form_h(q)
+
+        out_nn = np.full((4, 4), np.nan)
+        k.mass_matrix(q, m.p, out_nn)
+        np.testing.assert_allclose(out_nn, M, rtol=1e-12, atol=1e-12 * np.abs(M).max())
+
+        out_n = np.full(4, np.nan)
+        k.coriolis(q, qd, m.p, out_n)
+        # finite-difference error of the oracle is ~1e-11 here
+        np.testing.assert_allclose(out_n, c, rtol=0, atol=1e-8 * max(1.0, np.abs(c).max()))
+
+        out_n = np.full(4, np.nan)
+        k.drag(q, qd, m.p, out_n)
+        np.testing.assert_allclose(out_n, d, rtol=1e-14, atol=0)
+
+        out_n = np.full(4, np.nan)
+        k.restoring(q, m.p, out_n)
+        np.testing.assert_allclose(out_n, h, rtol=1e-12, atol=1e-12 * np.abs(h).max())
+
+        out_n = np.full(4, np.nan)
+        k.forward_dynamics(q, qd, tau, m.p, out_n)
+        assert np.isfinite(out_n).all()
+        residual = M @ out_n + c + d + h - tau
+        scale = max(np.abs(M @ out_n).max(), np.abs(h).max(), np.abs(tau).max())
+        assert np.abs(residual).max() <= 1e-10 * scale + 1e-8, residual
+
+        T = k.kinetic_energy(q, qd, m.p)
+        assert abs(T - 0.5 * qd @ M @ qd) <= 1e-12 * max(1.0, abs(T))
+        u = k.potential_energy(q, m.p)
+        assert abs(u - closed_form_u(q)) <= 1e-12 * max(1.0, abs(u))
 
 
 def test_forward_dynamics_allocates_nothing():
@@ -114,25 +143,35 @@ def test_forward_dynamics_allocates_nothing():
 
 
 def test_cache_is_written_reused_and_rebuilt_when_damaged(tmp_path, monkeypatch):
+    import uvms.cache as uc
     import uvms.model.model as mm
 
     key = paper_4dof().key  # from the usual cache: the key does not depend on the folder
     name = f"uvms_model_{key}"
     monkeypatch.setenv("UVMS_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(mm, "_STRUCTURES", {})
+    monkeypatch.setattr(uc, "_LOADED", {})
     monkeypatch.delitem(sys.modules, name, raising=False)
     try:
         first = paper_4dof()
         assert not first.structure.from_cache and first.structure.derived_in > 0
         folder = next(tmp_path.glob("v*/models"))
-        assert {p.suffix for p in folder.iterdir() if p.is_file()} == {".py", ".json", ".pickle"}
+        assert sorted(p.name for p in folder.iterdir() if p.is_file()) == [
+            f"{name}.py", f"{name}.sym.pickle"]
         mm._STRUCTURES.clear()
+        uc._LOADED.clear()
+        sys.modules.pop(name, None)
         assert paper_4dof().structure.from_cache
-        (folder / f"{name}.json").write_text("{not json")
+        src = folder / f"{name}.py"
+        src.write_text(src.read_text()[: len(src.read_text()) // 2])  # truncated
         mm._STRUCTURES.clear()
+        uc._LOADED.clear()
+        sys.modules.pop(name, None)
         again = paper_4dof()
         assert not again.structure.from_cache
         np.testing.assert_array_equal(again.p, first.p)
+        q = np.array([0.1, -0.2, 0.3, 0.4])
+        np.testing.assert_array_equal(again.mass_matrix(q), first.mass_matrix(q))
         assert again.symbolic().M.shape == (4, 4)
     finally:
         sys.modules.pop(name, None)

@@ -6,49 +6,15 @@ import math
 
 import numpy as np
 import pytest
-from model_helpers import energy, mdot_fd, simulate
+from model_helpers import RHO, closed_form_h, closed_form_M, energy, mdot_fd, simulate
 
 from uvms.errors import ConfigError
 from uvms.model import Paper4DOFParams, paper_4dof
-
-RHO, G = 1000.0, 9.81
 
 
 @pytest.fixture(scope="module")
 def m4():
     return paper_4dof()
-
-
-def closed_form_M(q, m_v=100.0, m_l=20.0, l_v=1.0, l=1.0, E=(2, 2, 1, 1), literal=False):
-    """M(q) of READING.md §2 written out by hand."""
-    th, ph = q[2], q[3]
-    I_v = 8 / 15 * math.pi * RHO * l_v**5
-    I_l = m_l * l**2 / 12
-    s1, c1 = math.sin(th), math.cos(th)
-    s12, c12 = math.sin(th + ph), math.cos(th + ph)
-    M = np.zeros((4, 4))
-    M[0, 0] = m_v + E[0] + m_l
-    M[1, 1] = m_v + E[1] + m_l
-    M[0, 2] = -m_l * (l_v * s1 + l / 2 * s12)
-    M[0, 3] = -m_l * l / 2 * s12
-    M[1, 2] = m_l * (l_v * c1 + l / 2 * c12)
-    M[1, 3] = m_l * l / 2 * c12
-    rot = 0.0 if literal else I_l
-    M[2, 2] = I_v + E[2] + m_l * (l_v**2 + l**2 / 4 + l_v * l * math.cos(ph)) + rot
-    M[2, 3] = m_l * (l**2 / 4 + l_v * l / 2 * math.cos(ph)) + rot
-    M[3, 3] = E[3] + m_l * l**2 / 4 + I_l
-    return np.triu(M) + np.triu(M, 1).T
-
-
-def closed_form_h(q, m_v=100.0, m_l=20.0, l_v=1.0, l=1.0, dia=0.1, truncated=False):
-    """h(q) = ∂u/∂q of READING.md §2, and the paper's truncated Eq. 15–17."""
-    th, ph = q[2], q[3]
-    Bv = (m_v - RHO * 4 / 3 * math.pi * l_v**3) * G
-    Bl = (m_l - RHO * math.pi * (dia / 2) ** 2 * l) * G
-    h8 = Bl * l / 2 * math.cos(th + ph)
-    if truncated:
-        return np.array([0.0, Bv, 0.0, h8])
-    return np.array([0.0, Bv + Bl, Bl * (l_v * math.cos(th) + l / 2 * math.cos(th + ph)), h8])
 
 
 def random_states(rng, n=20, scale=1.0):

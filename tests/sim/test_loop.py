@@ -15,7 +15,7 @@ from conftest import constant_reference
 from plants import LinearPlant
 
 from uvms.control import PID, TDC
-from uvms.sim import simulate
+from uvms.sim import ClosedLoop, GaussianNoise, Plant, SimOptions, simulate
 
 
 def tdc(L: float, mbar: float, n: int = 2, kD: float = 20.0, kP: float = 5.0) -> TDC:
@@ -28,8 +28,8 @@ def test_zero_order_hold_double_integrator():
     """On m q̈ = τ the state after each period is the exact parabola of a constant τ_k."""
     pl = LinearPlant(n=2, m=2.0)
     L = 0.01
-    res = simulate(pl, tdc(L, 1.0), duration=1.0, reference=constant_reference(2, 1.0),
-                   substeps=3)
+    res = simulate(ClosedLoop(pl, tdc(L, 1.0), reference=constant_reference(2, 1.0)), 1.0,
+                   options=SimOptions(substeps=3))
     q, qd, tau = res.q, res.qd, res.tau
     m = 2.0
     pred_q = q[:-1] + qd[:-1] * L + tau[:-1] / (2 * m) * L**2
@@ -43,7 +43,7 @@ def test_zero_order_hold_double_integrator():
 def test_tdc_history_is_previous_samples(plant):
     """τ_k = τ_{k−1} − M̄ (q_k − 2q_{k−1} + q_{k−2})/L² + M̄ u_k; start-up of READING §3."""
     L, mbar = 0.002, 1.5
-    res = simulate(plant, tdc(L, mbar), duration=0.5, reference=constant_reference(2, 1.0))
+    res = simulate(ClosedLoop(plant, tdc(L, mbar), reference=constant_reference(2, 1.0)), 0.5)
     q, qd, tau = res.q, res.qd, res.tau
     e, ed = 1.0 - q, -qd
     u = 20.0 * ed + 5.0 * e
@@ -68,7 +68,7 @@ def _eq26_deviation(pl, L: float, mbar_model: bool) -> float:
         else tdc(L, float(pl.p[0]), pl.n)
     ref = np.zeros((pl.n, 6))
     ref[:, 1], ref[:, 2] = 0.5, 1.0            # q_d = 0.5 sin t: a moving reference
-    res = simulate(pl, ctrl, duration=2.0, reference=ref)
+    res = simulate(ClosedLoop(pl, ctrl, reference=ref), 2.0)
     e, ed = res.e, res.qd_ref - res.qd
     k0 = 4  # Eq. 26 holds once the start-up samples (no TDE) have left Eq. 29's stencil
     t = res.t[k0:] - res.t[k0]
@@ -95,8 +95,8 @@ def test_tde_time_constant_is_L_m_over_mbar():
     """READING.md §2: with u = 0 the TDE error decays with time constant ≈ L·m/M̄."""
     m, mbar, L, g0 = 2.0, 0.02, 0.001, 3.0
     pl = LinearPlant(n=1, m=m, g0=g0)
-    res = simulate(pl, tdc(L, mbar, n=1, kD=0.0, kP=0.0), duration=1.0,
-                   reference=constant_reference(1, 0.0))
+    res = simulate(ClosedLoop(pl, tdc(L, mbar, n=1, kD=0.0, kP=0.0),
+                              reference=constant_reference(1, 0.0)), 1.0)
     # With ZOH the acceleration over period k is (τ_k − g0)/m exactly; u_k = 0 here.
     delta = (res.tau[2:, 0] - g0) / m
     k = np.arange(delta.size)
@@ -109,8 +109,9 @@ def test_schedule_is_evaluated_inside_the_period():
     """g0(t) = 2t with τ = 0: m q̈ = −2t, so q = −t³/(3m); RK4 is exact on this cubic."""
     pl = LinearPlant(n=1, m=2.0)
     zero = PID(L=0.01, K_P=(0.0,), K_I=(0.0,), K_D=(0.0,))
-    res = simulate(pl, zero, duration=1.0, reference=constant_reference(1, 0.0),
-                   schedules={"g0": "2*t"}, substeps=1)
+    scheduled = Plant(model=pl, schedules={"g0": "2*t"})
+    res = simulate(ClosedLoop(scheduled, zero, reference=constant_reference(1, 0.0)), 1.0,
+                   options=SimOptions(substeps=1))
     np.testing.assert_allclose(res.q[:, 0], -res.t**3 / 6.0, rtol=0, atol=1e-13)
     # The plant's own parameter vector is not modified by the schedule.
     assert pl.p[3] == 0.0
@@ -122,8 +123,8 @@ def test_sinusoidal_disturbance_enters_as_eq36():
     w = 2 * math.pi * f
     pl = LinearPlant(n=2, m=m)
     zero = PID(L=0.001, K_P=(0.0,) * 2, K_I=(0.0,) * 2, K_D=(0.0,) * 2)
-    res = simulate(pl, zero, duration=1.0, reference=constant_reference(2, 0.0),
-                   disturbance=[[a, f, 0.0]] * 2, substeps=4)
+    res = simulate(ClosedLoop(pl, zero, reference=constant_reference(2, 0.0),
+                              environment=[[a, f, 0.0]] * 2), 1.0, options=SimOptions(substeps=4))
     exact = a / (m * w**2) * np.sin(w * res.t) - a / (m * w) * res.t
     np.testing.assert_allclose(res.q[:, 0], exact, rtol=0, atol=1e-11)
     np.testing.assert_allclose(res.q[:, 1], exact, rtol=0, atol=1e-11)
@@ -131,22 +132,25 @@ def test_sinusoidal_disturbance_enters_as_eq36():
 
 def test_reruns_are_bitwise_identical_and_seeded_noise(plant):
     ref = constant_reference(2, 1.0)
-    runs = [simulate(plant, tdc(0.001, 2.0), duration=0.5, reference=ref,
-                     noise_std=(1e-4, 1e-3), seed=s) for s in (7, 7, 8)]
+    noisy = ClosedLoop(plant, tdc(0.001, 2.0), reference=ref,
+                       sensor=GaussianNoise(q_std=(1e-4,) * 2, qd_std=(1e-3,) * 2))
+    runs = [simulate(noisy, 0.5, options=SimOptions(seed=s)) for s in (7, 7, 8)]
     for key in ("q", "qd", "tau"):
         assert np.array_equal(getattr(runs[0], key), getattr(runs[1], key))
     assert not np.array_equal(runs[0].tau, runs[2].tau)
-    exact = simulate(plant, tdc(0.001, 2.0), duration=0.5, reference=ref)
-    zero_noise = simulate(plant, tdc(0.001, 2.0), duration=0.5, reference=ref,
-                          noise_std=(0.0, 0.0), seed=7)
+    exact = simulate(ClosedLoop(plant, tdc(0.001, 2.0), reference=ref), 0.5)
+    silent = GaussianNoise(q_std=(0.0,) * 2, qd_std=(0.0,) * 2)
+    zero_noise = simulate(ClosedLoop(plant, tdc(0.001, 2.0), reference=ref, sensor=silent), 0.5,
+                          options=SimOptions(seed=7))
     assert np.array_equal(exact.tau, zero_noise.tau)
     assert not np.array_equal(exact.tau, runs[0].tau)
 
 
 def test_recording_decimation(plant):
     ref = constant_reference(2, 1.0)
-    full = simulate(plant, tdc(0.001, 2.0), duration=0.2, reference=ref)
-    dec = simulate(plant, tdc(0.001, 2.0), duration=0.2, reference=ref, record_every=7)
+    system = ClosedLoop(plant, tdc(0.001, 2.0), reference=ref)
+    full = simulate(system, 0.2)
+    dec = simulate(system, 0.2, options=SimOptions(record_every=7))
     assert dec.t.shape == (200 // 7 + 1,)
     np.testing.assert_array_equal(dec.q, full.q[::7])
     np.testing.assert_array_equal(dec.tau, full.tau[::7])
@@ -155,8 +159,8 @@ def test_recording_decimation(plant):
 def test_divergence_is_a_result_not_an_exception():
     """An unstable TDC (M̄ > 2m, Eq. 30) blows up: the run stops cleanly with what it recorded."""
     pl = LinearPlant(n=1, m=1.0)
-    res = simulate(pl, tdc(0.001, 2.5, n=1), duration=5.0, reference=constant_reference(1, 1.0),
-                   bound=1e3)
+    res = simulate(ClosedLoop(pl, tdc(0.001, 2.5, n=1), reference=constant_reference(1, 1.0)),
+                   5.0, options=SimOptions(divergence_bound=1e3))
     assert res.diverged
     assert 0 < res.diverged_at < 5.0
     assert "diverged" in res.message
@@ -167,7 +171,7 @@ def test_divergence_is_a_result_not_an_exception():
 
 def test_progress_callback(plant):
     calls = []
-    simulate(plant, tdc(0.001, 2.0), duration=1.0, reference=constant_reference(2, 1.0),
+    simulate(ClosedLoop(plant, tdc(0.001, 2.0), reference=constant_reference(2, 1.0)), 1.0,
              progress=lambda done, total: calls.append((done, total)))
     assert len(calls) >= 10
     assert calls[-1] == (1001, 1001)
@@ -176,6 +180,7 @@ def test_progress_callback(plant):
 
 def test_adaptive_mode_matches_rk4_on_linear_plant(plant):
     ref = constant_reference(2, 1.0)
-    a = simulate(plant, tdc(0.01, 2.0), duration=0.3, reference=ref, substeps=8)
-    b = simulate(plant, tdc(0.01, 2.0), duration=0.3, reference=ref, integrator="adaptive")
+    system = ClosedLoop(plant, tdc(0.01, 2.0), reference=ref)
+    a = simulate(system, 0.3, options=SimOptions(substeps=8))
+    b = simulate(system, 0.3, options=SimOptions(integrator="adaptive"))
     np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)

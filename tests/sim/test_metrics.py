@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uvms.analysis.metrics import (compute_metrics, energy, flatten, iae, ise, itae,
+from uvms.metrics import (compute_metrics, energy, flatten, iae, ise, itae,
                                    max_abs_error, rmse, settling_time, total_variation)
 
 

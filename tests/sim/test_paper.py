@@ -13,8 +13,7 @@ from test_loop import _analytic_error
 import uvms
 from uvms.control import TDC, ComputedTorque
 from uvms.model import paper_4dof
-from uvms.sim import simulate
-from uvms.sim.run import reference_rows
+from uvms.sim import ClosedLoop, SimOptions, reference_rows, simulate
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +31,7 @@ def test_tdc_with_mbar_equal_M_follows_eq26_on_the_paper_model(model, ref):
     devs = []
     for L in (0.004, 0.002, 0.001):
         ctrl = TDC(L=L, M_bar="model", k_D=(20.0,) * 4, k_P=(5.0,) * 4)
-        res = simulate(model, ctrl, duration=2.0, reference=ref)
+        res = simulate(ClosedLoop(model, ctrl, reference=ref), 2.0)
         assert not res.diverged
         e, ed = res.e, res.qd_ref - res.qd
         k0 = 4
@@ -47,10 +46,11 @@ def test_tdc_with_mbar_equal_M_follows_eq26_on_the_paper_model(model, ref):
 def test_rk4_substeps_converge_at_order_4_against_adaptive(model, ref):
     """Same controller samples, plant by RK4 with 1, 2, 4 sub-steps vs DOP853 (rtol 1e-12)."""
     ctrl = ComputedTorque(L=0.02, k_D=(20.0,) * 4, k_P=(5.0,) * 4)
-    exact = simulate(model, ctrl, duration=0.6, reference=ref, integrator="adaptive",
-                     rtol=1e-12, atol=1e-12)
-    errs = [float(np.max(np.abs(simulate(model, ctrl, duration=0.6, reference=ref,
-                                         substeps=s).qd - exact.qd))) for s in (1, 2, 4)]
+    system = ClosedLoop(model, ctrl, reference=ref)
+    exact = simulate(system, 0.6, options=SimOptions(integrator="adaptive", rtol=1e-12,
+                                                     atol=1e-12))
+    errs = [float(np.max(np.abs(simulate(system, 0.6, options=SimOptions(substeps=s)).qd
+                                - exact.qd))) for s in (1, 2, 4)]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.6) and np.all(orders < 4.6), (errs, orders)
 
@@ -73,8 +73,9 @@ MAX_AFTER = 5e-3
     ("paper-fig11-calibrated", {}),
     # the disturbances of Fig. 11 at the short period of Fig. 10
     ("paper-fig11-calibrated", {"controller.L": 0.001}),
-    # the exact Mamdani kernel instead of the surface table (more joint chattering at 7 ms)
-    ("paper-fig11-calibrated", {"controller.tuner.surface": "exact"}),
+    # the sampled surface table instead of the exact Mamdani kernel, in the closed loop
+    ("paper-fig10-calibrated", {"controller.tuner.surface": "table"}),
+    ("paper-fig11-calibrated", {"controller.tuner.surface": "table"}),
 ])
 def test_calibrated_controller_tracks_all_references(name, overrides):
     res = uvms.run(name, overrides)

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from uvms import metrics
 from uvms.errors import ConfigError
 
 BASE: dict[str, Any] = {
@@ -75,11 +76,13 @@ class FakeResult:
         self.message = message
 
     def flat_metrics(self) -> dict[str, float | bool | None]:
+        # The package's definitions (uvms.metrics) over the samples recorded before
+        # divergence, plus the final error.
         e = self.q[:, 0]
         finite = e[np.isfinite(e)]
         return {
-            "rmse_x": float(np.sqrt(np.mean(finite**2))) if finite.size else None,
-            "max_abs_error_x": float(np.max(np.abs(finite))) if finite.size else None,
+            "rmse_x": float(metrics.rmse(finite)) if finite.size else None,
+            "max_abs_error_x": float(metrics.max_abs_error(finite)) if finite.size else None,
             "final_x": float(e[-1]) if np.isfinite(e[-1]) else None,
             "diverged": self.diverged,
         }

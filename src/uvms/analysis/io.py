@@ -134,6 +134,56 @@ class RunData:
 # Atomic writers live in uvms.fileio; re-exported here for existing callers.
 
 
+# --------------------------------------------------------------------------- coordinate kinds
+def is_angular(dof: str, result: ResultLike | None = None) -> bool:
+    """Whether a run's degree of freedom is an angle [rad] rather than a length [m].
+
+    The model registry (:data:`uvms.model.MODELS`) knows it: the run's model is the
+    ``plant.model`` of its resolved scenario, which a ``Result`` carries and a run
+    folder keeps in ``scenario.toml``, so results in memory and read back by
+    :func:`read_run` are answered alike.  Without a registered model (no scenario,
+    or a coordinate the model does not name), the coordinate is looked up in every
+    registered model; it is a length only if some model names it and all those that
+    do call it a length, otherwise an angle (the generalized coordinate of a joint).
+
+    Parameters
+    ----------
+    dof : str
+        Degree-of-freedom name, e.g. ``"pitch"``.
+    result : Result-like, optional
+        The run (its ``scenario``); ``None`` for the registry-wide lookup.
+
+    Returns
+    -------
+    bool
+    """
+    from uvms.model import MODELS
+
+    scenario = getattr(result, "scenario", None)
+    plant = scenario.get("plant") if isinstance(scenario, Mapping) else None
+    name = plant.get("model") if isinstance(plant, Mapping) else None
+    entry = MODELS.get(name) if isinstance(name, str) else None
+    if entry is not None and dof in entry.coordinates:
+        return entry.is_angular(dof)
+    kinds = {e.is_angular(dof) for e in MODELS.values() if dof in e.coordinates}
+    return kinds != {False}
+
+
+def angular_flags(result: ResultLike) -> tuple[bool, ...]:
+    """:func:`is_angular` for each of ``result.names`` (like ``Model.angular``).
+
+    Parameters
+    ----------
+    result : Result-like
+        The run (``names`` and ``scenario``).
+
+    Returns
+    -------
+    tuple of bool
+    """
+    return tuple(is_angular(dof, result) for dof in result.names)
+
+
 def prepare_out_dir(out_dir: str | os.PathLike[str], option: str = "--out") -> Path:
     """Create ``out_dir`` (and parents) and check that files can be written in it.
 

@@ -27,7 +27,7 @@ matplotlib.use("Agg", force=False)  # harmless if a caller already chose a backe
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from uvms.analysis.io import ResultLike, atomic_path  # noqa: E402
+from uvms.analysis.io import ResultLike, angular_flags, atomic_path  # noqa: E402
 
 #: Panels of the paper's figures: (file stem, letter, title, y-label kind).
 PANELS = (
@@ -38,17 +38,16 @@ PANELS = (
 )
 FORMATS = ("png", "svg")
 
-_LINEAR = {"x", "y", "z", "surge", "sway", "heave", "x_v", "y_v", "z_v"}
 _DOF_TITLES = {"x": "surge x", "z": "heave z", "pitch": "pitch θ", "joint": "joint φ"}
 
 
-def _units(name: str) -> tuple[str, str]:
-    """(position unit, generalized-force unit) of a degree of freedom, from its name."""
-    return ("m", "N") if name.lower() in _LINEAR else ("rad", "N·m")
+def _units(angular: bool) -> tuple[str, str]:
+    """(position unit, generalized-force unit) of a rotation or a translation."""
+    return ("rad", "N·m") if angular else ("m", "N")
 
 
-def _ylabel(kind: str, name: str) -> str:
-    pos, force = _units(name)
+def _ylabel(kind: str, angular: bool) -> str:
+    pos, force = _units(angular)
     return {"q": f"q [{pos}]", "e": f"e [{pos}]", "tau": f"τ [{force}]", "k": "k_fuzz [-]"}[kind]
 
 
@@ -157,6 +156,7 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
         fuzzy gains, ``kfuzz``.
     """
     names = tuple(result.names)
+    angular = angular_flags(result)
     t = np.asarray(result.t)
     figs: dict[str, Figure] = {}
     for stem, letter, ptitle, kind in PANELS:
@@ -176,7 +176,7 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
                     ax.axhline(0.0, color="k", lw=0.5)
             ax.set_title(_DOF_TITLES.get(name, name), fontsize=9)
             ax.set_xlabel("t [s]")
-            ax.set_ylabel(_ylabel(kind, name))
+            ax.set_ylabel(_ylabel(kind, angular[i]))
             ax.grid(True, lw=0.3)
         if kind == "q":  # one legend for the figure, in the title row, off the data
             fig.legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7,
@@ -240,6 +240,7 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
     if not results:
         return []
     names = tuple(results[0].names)
+    angular = angular_flags(results[0])
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -265,7 +266,7 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
                 ax.axhline(0.0, color="k", lw=0.5)
             ax.set_title(_DOF_TITLES.get(name, name), fontsize=9)
             ax.set_xlabel("t [s]")
-            ax.set_ylabel(_ylabel(kind, name))
+            ax.set_ylabel(_ylabel(kind, angular[i]))
             ax.grid(True, lw=0.3)
         # Run labels can be long: the legend goes under the sub-plots, in its own strip.
         fig.subplots_adjust(bottom=fig.subplotpars.bottom + 0.07)

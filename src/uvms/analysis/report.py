@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from uvms.analysis.io import ResultLike
+from uvms.analysis.io import ResultLike, is_angular
+from uvms.errors import ConfigError
 
 #: Our reading of "acceptable precision" (the paper gives no number): RMSE of the
 #: tracking error after the transient, per kind of coordinate.
@@ -24,8 +25,6 @@ ACCEPTABLE_RMSE = {"linear": 0.05, "angular": 0.05}  # [m], [rad]
 #: Metric rows of the side-by-side table, per degree of freedom.
 TABLE_METRICS = ("rmse", "rmse_after_transient", "max_abs_error_after_transient", "iae",
                  "energy", "total_variation", "settling_time")
-
-_LINEAR = {"x", "y", "z", "surge", "sway", "heave", "x_v", "y_v", "z_v"}
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -75,15 +74,24 @@ def fmt(x: Any, digits: int = 4) -> str:
     return str(x)
 
 
-def is_linear(name: str) -> bool:
-    """Whether a degree of freedom named ``name`` is a translation (m) or a rotation (rad).
+def is_linear(dof: str, result: ResultLike | None = None) -> bool:
+    """Whether a degree of freedom is a translation [m] (else a rotation [rad]).
+
+    Asked of the model registry through the run's ``plant.model``
+    (:func:`uvms.analysis.io.is_angular`).
 
     Parameters
     ----------
-    name : str
+    dof : str
         Degree-of-freedom name.
+    result : Result-like, optional
+        The run; without it, every registered model is consulted.
+
+    Returns
+    -------
+    bool
     """
-    return name.lower() in _LINEAR
+    return not is_angular(dof, result)
 
 
 def status(result: ResultLike) -> str:
@@ -258,10 +266,13 @@ def m_bar_matrix(value: Any, n: int) -> np.ndarray | None:
 def model_for(scenario: Mapping[str, Any]):
     """Build the plant model a scenario describes (without its time schedules).
 
+    The registry's construction (:meth:`uvms.model.ModelEntry.build`), the one the
+    runner uses, so the report sees the plant the run used.
+
     Parameters
     ----------
     scenario : mapping
-        Resolved scenario dict.
+        Resolved scenario dict (its ``[plant]`` table).
 
     Returns
     -------
@@ -269,32 +280,16 @@ def model_for(scenario: Mapping[str, Any]):
 
     Raises
     ------
-    Exception
-        Whatever the model factory raises (the report catches it and says so).
+    uvms.errors.ConfigError
+        If the scenario has no ``[plant]`` table or names an unknown model or key
+        (the report catches it and says so).
     """
-    try:  # the simulator's own construction, so the report sees the plant the run used
-        from uvms.sim.run import resolve_model
-    except ImportError:
-        resolve_model = None
-    if resolve_model is not None and isinstance(_get(scenario, "plant"), Mapping):
-        return resolve_model(scenario["plant"])
-    import dataclasses
+    from uvms.model import model_entry
 
-    import uvms.model as um
-
-    plant = dict(_get(scenario, "plant", {}) or {})
-    kind = plant.pop("model", "paper-4dof")
-    factory = {"paper-4dof": getattr(um, "paper_4dof", None),
-               "paper-8dof": getattr(um, "paper_8dof", None)}.get(kind)
-    if factory is None:
-        raise ValueError(f"no model factory for plant.model = {kind!r}")
-    kwargs = {k: plant[k] for k in ("energy", "restoring") if k in plant}
-    params_cls = getattr(um, "Paper4DOFParams", None) if kind == "paper-4dof" else None
-    if params_cls is not None:
-        fields = {f.name for f in dataclasses.fields(params_cls)}
-        kwargs.update({k: (tuple(v) if isinstance(v, list) else v)
-                       for k, v in plant.items() if k in fields})
-    return factory(**kwargs)
+    plant = _get(scenario, "plant")
+    if not isinstance(plant, Mapping):
+        raise ConfigError("plant", "missing from the scenario", "a [plant] table")
+    return model_entry(plant.get("model")).build(plant)
 
 
 def tde_analysis(M: np.ndarray, M_bar: np.ndarray, L: float) -> dict[str, Any]:
@@ -385,26 +380,38 @@ def _names(result: ResultLike | None) -> tuple[str, ...]:
     return tuple(result.names) if result is not None else ()
 
 
-def threshold(dof: str) -> float:
+def threshold(dof: str, result: ResultLike | None = None) -> float:
     """Our "acceptable precision": RMSE after the transient [m or rad] for ``dof``.
 
     Parameters
     ----------
     dof : str
         Degree-of-freedom name.
+    result : Result-like, optional
+        The run (which model's coordinate ``dof`` is; see :func:`is_linear`).
+
+    Returns
+    -------
+    float
     """
-    return ACCEPTABLE_RMSE["linear" if is_linear(dof) else "angular"]
+    return ACCEPTABLE_RMSE["linear" if is_linear(dof, result) else "angular"]
 
 
-def unit(dof: str) -> str:
+def unit(dof: str, result: ResultLike | None = None) -> str:
     """``"m"`` for translations, ``"rad"`` for rotations.
 
     Parameters
     ----------
     dof : str
         Degree-of-freedom name.
+    result : Result-like, optional
+        The run (which model's coordinate ``dof`` is; see :func:`is_linear`).
+
+    Returns
+    -------
+    str
     """
-    return "m" if is_linear(dof) else "rad"
+    return "m" if is_linear(dof, result) else "rad"
 
 
 def tracks(result: ResultLike) -> tuple[bool, list[str]]:
@@ -426,14 +433,15 @@ def tracks(result: ResultLike) -> tuple[bool, list[str]]:
         bad.append(status(result))
     for dof in result.names:
         value = dof_metric(result, dof, "rmse_after_transient")
-        if value is None or not math.isfinite(float(value)) or float(value) > threshold(dof):
-            bad.append(f"{dof} RMSE after transient {fmt(value)} {unit(dof)}"
-                       f" > {fmt(threshold(dof))}")
+        limit = threshold(dof, result)
+        if value is None or not math.isfinite(float(value)) or float(value) > limit:
+            bad.append(f"{dof} RMSE after transient {fmt(value)} {unit(dof, result)}"
+                       f" > {fmt(limit)}")
     return not bad, bad
 
 
 def _rmse_phrase(result: ResultLike) -> str:
-    return ", ".join(f"{d} {fmt(dof_metric(result, d, 'rmse_after_transient'), 3)} {unit(d)}"
+    return ", ".join(f"{d} {fmt(dof_metric(result, d, 'rmse_after_transient'), 3)} {unit(d, result)}"
                      for d in result.names)
 
 
@@ -494,20 +502,22 @@ def claim_smc(r: ResultLike) -> tuple[list[str], str]:
     if "pitch" in r.names:
         e = _error(r, "pitch")
         in_win, after = window_max_abs(t, e, 2.0, 5.0), window_max_abs(t, e, 5.0, end)
-        temporary = (math.isfinite(in_win) and in_win > threshold("pitch")
+        temporary = (math.isfinite(in_win) and in_win > threshold("pitch", r)
                      and (not math.isfinite(after) or after < in_win)
                      and not (r.diverged and (r.diverged_at or 0) > 5.0))
         parts.append(bool(temporary))
-        measured.append(f"Pitch: max |e| {fmt(in_win, 3)} rad on [2, 5] s, {fmt(after, 3)} rad "
+        u = unit("pitch", r)
+        measured.append(f"Pitch: max |e| {fmt(in_win, 3)} {u} on [2, 5] s, {fmt(after, 3)} {u} "
                         f"after 5 s — a temporary excursion between 2 and 5 s: "
                         f"{'yes' if temporary else 'no'}.")
     if "joint" in r.names:
         e = _error(r, "joint")
         at3 = window_max_abs(t, e, 2.95, 3.05)
         after3 = window_max_abs(t, e, 3.0, end)
-        leaves = math.isfinite(after3) and after3 > threshold("joint") and after3 > 1.5 * at3
+        leaves = math.isfinite(after3) and after3 > threshold("joint", r) and after3 > 1.5 * at3
         parts.append(bool(leaves))
-        measured.append(f"Joint: |e| {fmt(at3, 3)} rad near t = 3 s, max {fmt(after3, 3)} rad "
+        u = unit("joint", r)
+        measured.append(f"Joint: |e| {fmt(at3, 3)} {u} near t = 3 s, max {fmt(after3, 3)} {u} "
                         f"after 3 s — leaves its reference after 3 s: {'yes' if leaves else 'no'}.")
     return measured, _verdict(parts)
 

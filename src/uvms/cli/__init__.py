@@ -19,6 +19,8 @@ from importlib import import_module
 from uvms import __version__
 from uvms.errors import UVMSError
 
+__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = ("_run", "_model", "_fuzzy", "_sweep")
 
@@ -37,13 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"uvms {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        try:
-            module = import_module(f"uvms.cli.{name}")
-        except ModuleNotFoundError as exc:  # a concern not installed yet
-            if exc.name == f"uvms.cli.{name}":
-                continue
-            raise
-        module.register(sub)
+        import_module(f"uvms.cli.{name}").register(sub)
     return parser
 
 

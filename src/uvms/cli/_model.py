@@ -67,7 +67,8 @@ def _fmt_vec(v: np.ndarray) -> str:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from uvms.model.analysis import angle_ranges, mass_matrix_bounds, model_by_name, tdc_condition
+    from uvms.model import model_by_name
+    from uvms.model.analysis import angle_ranges, mass_matrix_bounds, tdc_condition
 
     overrides = _parse_sets(args.set)
     if args.energy:

@@ -9,22 +9,25 @@
 - ``uvms reproduce --out DIR`` runs every paper study, literal and calibrated, and writes a
   report (Markdown and one self-contained HTML page).
 
-See ``docs/cli.md``.  Scenarios and ``--set`` values are validated before anything is
-written; every file is written atomically.
+See ``docs/cli.md``.  Each scenario is loaded once, with its ``--set`` values, by
+:func:`uvms.scenarios.load` before anything is written, and that loaded scenario is what
+:func:`uvms.runner.run` runs; every file is written atomically.
 """
 
 from __future__ import annotations
 
 import argparse
-import inspect
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uvms.analysis.reproduce import L_ABLATION as ABLATION
 from uvms.analysis.reproduce import REPRODUCE_RUNS
-from uvms.errors import ConfigError, UVMSError
+from uvms.errors import ConfigError
+
+if TYPE_CHECKING:
+    from uvms.scenarios import Scenario
 
 ABLATION_NAME = ABLATION[0]
 
@@ -59,7 +62,7 @@ def check_overrides(items: Sequence[str] | None) -> list[str]:
     return out
 
 
-def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
+def load_scenario(scenario: str, overrides: Sequence[str]) -> Scenario:
     """Load, validate and override a scenario without running it.
 
     Parameters
@@ -71,8 +74,8 @@ def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
 
     Returns
     -------
-    dict
-        The resolved scenario.
+    uvms.scenarios.Scenario
+        What :func:`simulate` runs.
 
     Raises
     ------
@@ -81,10 +84,7 @@ def resolve(scenario: str, overrides: Sequence[str]) -> dict[str, Any]:
     """
     from uvms import scenarios
 
-    load = getattr(scenarios, "load", None)
-    if load is None:
-        raise UVMSError("scenario loading is not available in this installation")
-    return load(scenario, overrides=list(overrides) or None).to_dict()
+    return scenarios.load(scenario, list(overrides) or None)
 
 
 class _Progress:
@@ -121,16 +121,13 @@ class _Progress:
             self.bar.close()
 
 
-def simulate(scenario: str, overrides: Sequence[str], label: str = "",
-             progress: bool = True) -> Any:
-    """Run a scenario with ``uvms.run`` (a progress bar when it supports a callback).
+def simulate(scenario: Scenario, label: str = "", progress: bool = True) -> Any:
+    """Run a loaded scenario with :func:`uvms.runner.run`, with a progress bar.
 
     Parameters
     ----------
-    scenario : str
-        Shipped name or TOML path.
-    overrides : sequence of str
-        ``key=value`` items.
+    scenario : uvms.scenarios.Scenario
+        From :func:`load_scenario` (run as it is, not loaded again).
     label : str
         Progress-bar label.
     progress : bool
@@ -140,32 +137,17 @@ def simulate(scenario: str, overrides: Sequence[str], label: str = "",
     -------
     uvms.sim.Result
     """
-    try:
-        from uvms.sim import run
-    except ImportError as exc:
-        raise UVMSError(f"the simulator is not available: {exc}") from None
-    kwargs: dict[str, Any] = {"overrides": list(overrides) or None}
+    from uvms import runner
+
     bar = None
+    if progress:
+        bar = _Progress(label or str(scenario.get("name") or ""),
+                        float(scenario.get("duration") or 0.0), True)
     try:
-        params = inspect.signature(run).parameters
-    except (TypeError, ValueError):
-        params = {}
-    if progress and "progress" in params:
-        try:
-            duration = float(resolve(scenario, overrides).get("duration") or 0.0)
-        except UVMSError:
-            duration = 0.0
-        bar = _Progress(label or scenario, duration, True)
-        kwargs["progress"] = bar
-    try:
-        return run(scenario, **kwargs)
+        return runner.run(scenario, progress=bar)
     finally:
         if bar is not None:
             bar.close()
-
-
-#: Indirection used by the commands (tests may substitute a synthetic simulator).
-SIMULATE: Callable[..., Any] = simulate
 
 
 def _write_outputs(result: Any, folder: Path, label: str, plots: bool) -> list[Path]:
@@ -192,10 +174,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from uvms.analysis.report import summary
 
     overrides = check_overrides(args.overrides)
-    resolved = resolve(args.scenario, overrides)  # bad input fails before anything is written
+    sc = load_scenario(args.scenario, overrides)  # bad input fails before anything is written
     out = prepare_out_dir(args.out)
-    label = str(resolved.get("name") or Path(args.scenario).stem)
-    result = SIMULATE(args.scenario, overrides, label=label, progress=not args.no_progress)
+    label = str(sc.get("name") or Path(args.scenario).stem)
+    result = simulate(sc, label=label, progress=not args.no_progress)
     paths = _write_outputs(result, out, label, plots=not args.no_plots)
     print(summary(result, label))
     elapsed = getattr(result, "elapsed", None)
@@ -205,20 +187,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load_compare_arg(arg: str, overrides: Sequence[str], progress: bool) -> tuple[Any, str, bool]:
-    """(run, label, was_simulated) for one ``compare`` argument."""
-    from uvms.analysis.io import TIMESERIES, read_run
+def _check_compare_arg(arg: str, overrides: Sequence[str]) -> Scenario | None:
+    """The loaded scenario of one ``compare`` argument, or ``None`` for a run folder."""
+    from uvms.analysis.io import TIMESERIES
 
     path = Path(arg)
     if path.is_dir():
         if not (path / TIMESERIES).is_file():
             raise ConfigError("compare", f"{arg!r} is a folder but not a uvms run folder "
                               f"(no {TIMESERIES})", "run folders or scenario names")
-        run = read_run(path)
+        return None
+    return load_scenario(arg, overrides)
+
+
+def _load_compare_arg(arg: str, sc: Scenario | None, progress: bool) -> tuple[Any, str, bool]:
+    """(run, label, was_simulated) for one ``compare`` argument."""
+    from uvms.analysis.io import read_run
+
+    if sc is None:
+        run = read_run(Path(arg))
         return run, run.label, False
-    resolved = resolve(arg, overrides)
-    label = str(resolved.get("name") or path.stem)
-    return SIMULATE(arg, overrides, label=label, progress=progress), label, True
+    label = str(sc.get("name") or Path(arg).stem)
+    return simulate(sc, label=label, progress=progress), label, True
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -236,12 +226,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ConfigError("compare", f"needs at least two runs, got {len(args.runs)}",
                           "two or more run folders or scenarios")
     overrides = check_overrides(args.overrides)
-    # Validate every scenario argument and the output folder before running anything.
-    for arg in args.runs:
-        if not Path(arg).is_dir():
-            resolve(arg, overrides)
+    # Check every argument and the output folder before running anything.
+    scenarios = [_check_compare_arg(arg, overrides) for arg in args.runs]
     out = prepare_out_dir(args.out) if args.out else None
-    loaded = [_load_compare_arg(arg, overrides, not args.no_progress) for arg in args.runs]
+    loaded = [_load_compare_arg(arg, sc, not args.no_progress)
+              for arg, sc in zip(args.runs, scenarios)]
     results = [r for r, _, _ in loaded]
     labels = _unique([lab for _, lab, _ in loaded], args.runs)
     names = tuple(results[0].names)
@@ -301,9 +290,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     # (exit 2, nothing written); a study whose scenario is not shipped is reported as
     # "not run" in the report.
     failures: dict[str, str] = {}
+    loaded: dict[str, Scenario] = {}
     for name, scenario, extra in plan:
         try:
-            resolve(scenario, overrides + extra)
+            loaded[name] = load_scenario(scenario, overrides + extra)
         except ConfigError as exc:
             if exc.field != "scenario":
                 raise
@@ -311,12 +301,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = prepare_out_dir(args.out)
     runs: dict[str, Any] = {}
     figures: dict[str, dict[str, Path]] = {}
-    for i, (name, scenario, extra) in enumerate(plan, 1):
-        items = overrides + extra
+    for i, (name, _, _) in enumerate(plan, 1):
         if name in failures:
             print(f"[{i}/{len(plan)}] {name}: not run: {failures[name]}", file=sys.stderr)
             continue
-        result = SIMULATE(scenario, items, label=name, progress=not args.no_progress)
+        result = simulate(loaded[name], label=name, progress=not args.no_progress)
         paths = _write_outputs(result, out / name, name, plots=True)
         runs[name] = result
         figures[name] = {p.stem: p for p in paths if p.suffix == ".png"}

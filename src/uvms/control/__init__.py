@@ -1,14 +1,14 @@
 """Discrete-time controllers with period ``L`` and explicit state.
 
 - :class:`TDC` — conventional time-delay control (Eq. 28–29);
-- :class:`TDCTSMPID` — the proposed law (Eq. 31); wrapped in
+- :class:`TDCTSMPID` — the proposed law (Eq. 31); tuned by
   :class:`FuzzyGainTuner` it is the paper's TDC + TSM + fuzzy-tuned PID;
 - :class:`SMC` — the sliding-mode baseline (READING.md §3);
 - :class:`PID`, :class:`ComputedTorque` — references.
 
-:func:`build_controller` makes one from a scenario's ``[controller]`` table;
-:data:`REGISTRY` maps ``controller.type`` names to classes and :data:`TUNERS`
-maps ``controller.tuner.type`` names to wrappers.
+:func:`build_controller` makes one from a scenario's ``[controller]`` table and
+:func:`build_tuner` its tuner; :data:`REGISTRY` maps ``controller.type`` names to
+classes and :data:`TUNERS` maps ``controller.tuner.type`` names to tuner parts.
 """
 
 from __future__ import annotations
@@ -21,19 +21,21 @@ from uvms.control.classic import PID, SMC, ComputedTorque
 from uvms.control.tdc import TDC, TDCTSMPID, tde_time_constant
 from uvms.control.tuner import TUNERS, FuzzyGainTuner
 from uvms.errors import ConfigError
+from uvms.parts import Part
 
 __all__ = ["REGISTRY", "TUNERS", "Controller", "TDC", "TDCTSMPID", "SMC", "PID",
-           "ComputedTorque", "FuzzyGainTuner", "build_controller", "tde_time_constant"]
+           "ComputedTorque", "FuzzyGainTuner", "build_controller", "build_tuner", "tuner_type",
+           "tde_time_constant"]
 
 
 def build_controller(cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> Controller:
-    """Build a (possibly tuned) controller from a scenario's ``[controller]`` table.
+    """Build a controller from a scenario's ``[controller]`` table (its tuner aside).
 
     Parameters
     ----------
     cfg : mapping
-        ``type`` (a :data:`REGISTRY` name), ``L`` and the type's keys; optional
-        ``tuner`` table with ``type`` (a :data:`TUNERS` name or ``"none"``).
+        ``type`` (a :data:`REGISTRY` name), ``L`` and the type's keys; ``tuner``
+        is ignored here (see :func:`build_tuner`).
     n : int
         Number of coordinates.
     prefix : str
@@ -43,20 +45,59 @@ def build_controller(cfg: Mapping[str, Any], n: int, prefix: str = "controller")
     -------
     Controller
     """
-    kind = cfg.get("type")
-    if kind not in REGISTRY:
-        raise ConfigError(f"{prefix}.type", f"unknown controller {kind!r}",
-                          ", ".join(sorted(REGISTRY)))
-    ctrl = REGISTRY[kind].from_config(cfg, n, prefix)
+    return REGISTRY.get(cfg.get("type"), f"{prefix}.type").from_config(cfg, n, prefix)
+
+
+def tuner_type(cfg: Mapping[str, Any], prefix: str = "controller") -> str:
+    """The tuner type a ``[controller]`` table asks for (``"none"`` without one).
+
+    Parameters
+    ----------
+    cfg : mapping
+        The ``[controller]`` table.
+    prefix : str
+        Dotted prefix for error messages.
+
+    Returns
+    -------
+    str
+        ``"none"`` or a :data:`TUNERS` name.
+    """
     tuner = cfg.get("tuner")
     if tuner is None:
-        return ctrl
+        return "none"
     if not isinstance(tuner, Mapping):
         raise ConfigError(f"{prefix}.tuner", "must be a table", "[controller.tuner] with type")
     ttype = tuner.get("type", "none")
     if ttype == "none":
-        return ctrl
+        return "none"
     if ttype not in TUNERS:
         raise ConfigError(f"{prefix}.tuner.type", f"unknown tuner {ttype!r}",
-                          ", ".join(["none", *sorted(TUNERS)]))
-    return TUNERS[ttype].wrap(ctrl, tuner, n, f"{prefix}.tuner")
+                          ", ".join(["none", *TUNERS.names()]))
+    return ttype
+
+
+def build_tuner(cfg: Mapping[str, Any], controller: Controller, n: int,
+                prefix: str = "controller") -> Part | None:
+    """Build the tuner of a ``[controller]`` table, or ``None``.
+
+    Parameters
+    ----------
+    cfg : mapping
+        The ``[controller]`` table; its ``tuner`` sub-table has ``type`` (a
+        :data:`TUNERS` name or ``"none"``) and the tuner's keys.
+    controller : Controller
+        The controller it tunes (it must be tunable).
+    n : int
+        Number of coordinates.
+    prefix : str
+        Dotted prefix for error messages.
+
+    Returns
+    -------
+    Part or None
+    """
+    ttype = tuner_type(cfg, prefix)
+    if ttype == "none":
+        return None
+    return TUNERS[ttype].from_config(cfg["tuner"], n, f"{prefix}.tuner", controller=controller)

@@ -1,23 +1,23 @@
 """Common interface of the discrete-time controllers and the registry of names.
 
-A controller here is an explicit discrete update with its own period ``L``::
+A controller is a part (:mod:`uvms.parts`) of kind ``"controller"``: an explicit
+discrete update with its own period ``L``::
 
-    (parameters cp, state cs, measurement (q, q̇), reference (q_d, q̇_d, q̈_d))
+    (parameters cp, state cs, measurement (q, q̇), reference (q_d, q̇_d, q̈_d), gains g)
         -> (torque τ_k held over [kL, (k+1)L), new state cs)
 
-The Python object (a frozen, validated dataclass) describes the controller and
-packs its parameters into a tuple of float64 arrays ``cp``; the update itself
-is a module-level ``numba.njit(cache=True)`` function with the uniform
-signature::
+The Python object (a frozen, validated dataclass) describes the controller,
+declares its state :attr:`Controller.layout` and packs its parameters into a
+tuple of arrays ``cp`` (the last one the layout's offsets); the update itself is
+a module-level ``numba.njit(cache=True)`` function with the uniform signature::
 
-    step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau)
+    controller_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau)
 
-``cs`` (float64, length :meth:`Controller.state_size`) is updated in place and
-``tau`` written.  ``Mn`` and ``nn`` are the nominal model's ``M(q)`` and
-``C + D + h`` at the measured state, filled by the simulator only for
-controllers that declare :attr:`Controller.needs_model`; ``gain`` is the
-per-coordinate gain schedule of a tuner (ones without one).  The simulator owns
-the sampling: it calls ``step`` once per period and holds ``tau``.
+``cs`` is updated in place and ``tau`` written.  ``Mn`` and ``nn`` are the
+nominal model's ``M(q)`` and ``C + D + h`` at the measured state, filled by the
+simulator only for controllers that declare :attr:`Controller.needs_model`;
+``gain`` is the per-coordinate gain schedule of a tuner (ones without one).  The
+simulator owns the sampling: it calls the step once per period and holds ``tau``.
 """
 
 from __future__ import annotations
@@ -29,16 +29,30 @@ from typing import Any, ClassVar
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.validation import check_positive, check_real
+from uvms.parts import BuildContext, Part, Registry, check_keys
+from uvms.validation import check_range, check_real
 
-#: Registry of controller names -> classes (filled by :func:`register`).
-REGISTRY: dict[str, type[Controller]] = {}
+__all__ = ["REGISTRY", "Controller", "as_array", "check_keys", "check_period", "per_dof",
+           "register", "resolve_mbar"]
+
+#: Registry of ``controller.type`` names -> classes (filled by :func:`register`).
+REGISTRY: Registry = Registry("controller", "controller.type")
 
 
 def register(cls: type[Controller]) -> type[Controller]:
-    """Class decorator adding a controller class to :data:`REGISTRY` under ``cls.type_name``."""
-    REGISTRY[cls.type_name] = cls
-    return cls
+    """Class decorator adding a controller class to :data:`REGISTRY` under ``cls.type_name``.
+
+    Parameters
+    ----------
+    cls : type
+        A :class:`Controller` subclass.
+
+    Returns
+    -------
+    type
+        ``cls``.
+    """
+    return REGISTRY.register(cls)
 
 
 def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
@@ -79,19 +93,29 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
 
 
 def check_period(field: str, value: Any) -> float:
-    """Check a control period ``L`` in seconds (``0 < L <= 1``)."""
-    from uvms.validation import check_range
+    """Check a control period ``L`` in seconds (``0 < L <= 1``).
 
+    Parameters
+    ----------
+    field : str
+        Dotted key for error messages.
+    value : float
+        The period [s].
+
+    Returns
+    -------
+    float
+    """
     return check_range(field, value, 0.0, 1.0, low_open=True, unit="s")
 
 
 @dataclasses.dataclass(frozen=True)
-class Controller:
+class Controller(Part):
     """Base class of every discrete-time controller.
 
     Subclasses are frozen dataclasses with a class attribute :attr:`type_name`
-    (registry key) and implement :meth:`step_function`, :meth:`pack` and
-    :meth:`state_size`.
+    (registry key), a :attr:`layout` of their state, the compiled update
+    :attr:`step` and implement :meth:`pack_gains` and :meth:`from_config`.
 
     Parameters
     ----------
@@ -100,17 +124,14 @@ class Controller:
         holds its torque (zero-order hold).
     """
 
-    type_name: ClassVar[str] = ""
-    #: Whether a gain tuner may wrap this controller (it has gains to schedule).
+    kind: ClassVar[str] = "controller"
+    #: Whether a gain tuner may schedule this controller's gains.
     tunable: ClassVar[bool] = False
-    #: Keys accepted in a scenario's ``[controller]`` table besides ``type``, ``L``, ``tuner``.
-    keys: ClassVar[tuple[str, ...]] = ()
-    #: Default value of ``L`` and of every key in :attr:`keys`.
-    defaults: ClassVar[dict[str, Any]] = {}
+    #: The compiled update (signature in the module docstring).
+    step: ClassVar[Callable[..., Any] | None] = None
 
     L: float
 
-    # -- what the simulator needs ----------------------------------------
     @property
     def needs_model(self) -> bool:
         """Whether the step needs the nominal ``M(q)`` and ``C + D + h``."""
@@ -126,33 +147,99 @@ class Controller:
         """Slope λ of the controller's sliding surface, if it has one (tuners reuse it)."""
         return None
 
-    def step_function(self) -> Callable:
-        """Return the ``numba.njit`` update function (signature in the module docstring)."""
+    def functions(self) -> dict[str, Callable[..., Any]]:
+        """``controller_step``.
+
+        Returns
+        -------
+        dict of str to numba dispatcher
+        """
+        return {"controller_step": type(self).step}
+
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """The controller's parameter arrays for ``n`` coordinates (without the offsets).
+
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         raise NotImplementedError
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
-        """Return the parameter tuple ``cp`` of float64 arrays for ``n`` coordinates."""
-        raise NotImplementedError
+    def pack(self, ctx: BuildContext | int) -> tuple[np.ndarray, ...]:
+        """Parameter tuple ``cp``: :meth:`pack_gains` and the state layout's offsets.
 
-    def state_size(self, n: int) -> int:
-        """Length of the controller state vector ``cs``."""
-        raise NotImplementedError
+        Parameters
+        ----------
+        ctx : BuildContext or int
+            The run, or just the number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
+        n = ctx if isinstance(ctx, int) else ctx.n
+        return (*self.pack_gains(n), self.layout.offsets(n))
+
+    def state_views(self, cs: np.ndarray, n: int) -> dict[str, np.ndarray]:
+        """Named views of a state vector ``cs`` (see :attr:`layout`).
+
+        Parameters
+        ----------
+        cs : numpy.ndarray
+            The controller's state.
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+        """
+        return self.layout.views(cs, n)
 
     @classmethod
     def default(cls, cfg: Mapping[str, Any], key: str) -> Any:
-        """``cfg[key]`` if given, else the class default of ``key``."""
+        """``cfg[key]`` if given, else the class default of ``key``.
+
+        Parameters
+        ----------
+        cfg : mapping
+            A ``[controller]`` table.
+        key : str
+            The key.
+
+        Returns
+        -------
+        object
+        """
         return cfg.get(key, cls.defaults[key])
 
-    def tuner_parts(self) -> Any:
-        """Return the gain tuner, or ``None`` (plain controllers have none)."""
-        return None
+    @classmethod
+    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> dict:
+        """The ``[controller]`` table with defaults filled in (the tuner table kept as given).
 
-    @property
-    def base(self) -> Controller:
-        """The controller computing τ (itself; a tuner returns the wrapped one)."""
-        return self
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
 
-    # -- construction from a scenario ------------------------------------
+        Returns
+        -------
+        dict
+        """
+        out = {"type": cls.type_name, **cls.defaults,
+               **{k: v for k, v in cfg.items() if k != "tuner"}}
+        cls.from_config(out, n, prefix)
+        return out
+
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> Controller:
         """Build the controller from a scenario's ``[controller]`` table.
@@ -171,13 +258,6 @@ class Controller:
         Controller
         """
         raise NotImplementedError
-
-
-def check_keys(cfg: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
-    """Raise :class:`ConfigError` naming the first key of ``cfg`` not in ``allowed``."""
-    for key in cfg:
-        if key not in allowed:
-            raise ConfigError(f"{prefix}.{key}", "unknown key", ", ".join(sorted(allowed)))
 
 
 def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...] | str:
@@ -228,8 +308,3 @@ def as_array(values: Any, n: int | None = None, field: str = "controller") -> np
         raise ConfigError(field, f"must have {n} entries (one per coordinate), "
                           f"got {arr.shape[0] if arr.ndim else 'a scalar'}")
     return arr
-
-
-def positive(field: str, value: Any, unit: str = "") -> float:
-    """Alias of :func:`uvms.validation.check_positive` with a dotted field."""
-    return check_positive(field, value, unit)

@@ -8,7 +8,7 @@ controllers with the same sample time.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numba as nb
@@ -16,6 +16,7 @@ import numpy as np
 
 from uvms.control.base import Controller, as_array, check_keys, check_period, per_dof, register
 from uvms.errors import ConfigError
+from uvms.parts import Layout
 
 NOMINAL_CHOICES = ("rigid", "full")
 
@@ -23,7 +24,7 @@ NOMINAL_CHOICES = ("rigid", "full")
 @nb.njit(cache=True)
 def smc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
     """``τ = M̂(q)(q̈_d + λ ė) + n̂(q, q̇) + K sat(s/φ)``, ``s = ė + λ e``."""
-    lam, K, phi = cp
+    lam, K, phi, _off = cp
     n = q.shape[0]
     for i in range(n):
         acc = 0.0
@@ -41,18 +42,19 @@ def smc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 @nb.njit(cache=True)
 def pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
     """``τ = g (K_P e + K_I ∫e dt + K_D ė)`` with ∫e by the rectangle rule."""
-    Kp, Ki, Kd = cp
+    Kp, Ki, Kd, off = cp
     n = q.shape[0]
+    i0 = off[0]
     for i in range(n):
         e = qr[i] - q[i]
-        cs[i] += e * L
-        tau[i] = gain[i] * (Kp[i] * e + Ki[i] * cs[i] + Kd[i] * (qdr[i] - qd[i]))
+        cs[i0 + i] += e * L
+        tau[i] = gain[i] * (Kp[i] * e + Ki[i] * cs[i0 + i] + Kd[i] * (qdr[i] - qd[i]))
 
 
 @nb.njit(cache=True)
 def ctc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
     """Computed torque (Eq. 24–25) with the nominal model: ``τ = M̂ U + n̂``."""
-    kD, kP = cp
+    kD, kP, _off = cp
     n = q.shape[0]
     for i in range(n):
         acc = 0.0
@@ -93,6 +95,7 @@ class SMC(Controller):
     """
 
     type_name: ClassVar[str] = "smc"
+    step: ClassVar[Any] = smc_step
     tunable: ClassVar[bool] = True
     keys: ClassVar[tuple[str, ...]] = ("lambda", "K", "phi", "model")
     defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "lambda": 5.0, "K": 10.0, "phi": 0.1,
@@ -115,15 +118,20 @@ class SMC(Controller):
     def surface_lambda(self) -> tuple[float, ...]:
         return self.lam
 
-    def step_function(self) -> Callable:
-        return smc_step
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """``(λ, K, φ)``.
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         return (as_array(self.lam, n, "controller.lambda"), as_array(self.K, n, "controller.K"),
                 as_array(self.phi, n, "controller.phi"))
-
-    def state_size(self, n: int) -> int:
-        return 1
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> SMC:
@@ -151,6 +159,8 @@ class PID(Controller):
     """
 
     type_name: ClassVar[str] = "pid"
+    step: ClassVar[Any] = pid_step
+    layout: ClassVar[Layout] = Layout(integral=lambda n: n)
     tunable: ClassVar[bool] = True
     keys: ClassVar[tuple[str, ...]] = ("K_P", "K_I", "K_D")
     defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "K_P": 100.0, "K_I": 10.0, "K_D": 50.0}
@@ -159,15 +169,20 @@ class PID(Controller):
     K_I: tuple[float, ...] = ()
     K_D: tuple[float, ...] = ()
 
-    def step_function(self) -> Callable:
-        return pid_step
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """``(K_P, K_I, K_D)``.
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         return (as_array(self.K_P, n, "controller.K_P"), as_array(self.K_I, n, "controller.K_I"),
                 as_array(self.K_D, n, "controller.K_D"))
-
-    def state_size(self, n: int) -> int:
-        return n
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> PID:
@@ -199,6 +214,7 @@ class ComputedTorque(Controller):
     """
 
     type_name: ClassVar[str] = "ctc"
+    step: ClassVar[Any] = ctc_step
     keys: ClassVar[tuple[str, ...]] = ("k_D", "k_P", "model")
     defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "k_D": 20.0, "k_P": 5.0, "model": "full"}
 
@@ -214,14 +230,19 @@ class ComputedTorque(Controller):
     def nominal(self) -> str:
         return self.model
 
-    def step_function(self) -> Callable:
-        return ctc_step
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """``(k_D, k_P)``.
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         return (as_array(self.k_D, n, "controller.k_D"), as_array(self.k_P, n, "controller.k_P"))
-
-    def state_size(self, n: int) -> int:
-        return 1
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int,

@@ -8,21 +8,22 @@ acceleration from the measured positions (Eq. 29)
 Start-up (READING.md §3, our default): ``τ(t − L) = 0`` and ``q̈(t − L) = 0``
 until two past samples exist, i.e. at the samples ``k = 0`` and ``k = 1``.
 
-State layout of ``cs`` (``n`` coordinates)::
+State of ``cs``: :data:`TDC_LAYOUT` (and :data:`TDC_TSM_PID_LAYOUT`), whose offsets
+are the last array of the packed parameters::
 
-    [0, n)           q(t − L)          measured position one sample ago
-    [n, 2n)          q(t − 2L)
-    [2n, 3n)         τ(t − L)          the torque applied over the last period
-    3n               number of samples seen
-    [3n+1, 3n+1+n²)  M̄(q(t − L))       only used with M̄ = "model"
-    [3n+1+n², ...)   ∫e dt             (proposed controller only)
+    q_prev      n    measured position one sample ago, q(t − L)
+    q_prev2     n    q(t − 2L)
+    tau_prev    n    τ(t − L), the torque applied over the last period
+    count       1    number of samples seen
+    mbar_prev   n²   M̄(q(t − L)), only used with M̄ = "model"
+    integral    n    ∫e dt (proposed controller only)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numba as nb
@@ -31,22 +32,33 @@ import numpy as np
 from uvms.control.base import (Controller, as_array, check_keys, check_period, per_dof,
                                register, resolve_mbar)
 from uvms.errors import ConfigError
+from uvms.parts import Layout
+
+#: State of the conventional TDC (one definition: offsets are packed into ``cp``).
+TDC_LAYOUT = Layout(q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n, count=1,
+                    mbar_prev=lambda n: n * n)
+#: State of the proposed controller: the TDC's and the integral of the PID surface.
+TDC_TSM_PID_LAYOUT = Layout(q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n,
+                            count=1, mbar_prev=lambda n: n * n, integral=lambda n: n)
 
 
 @nb.njit(cache=True)
-def tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau):
-    """Write the conventional TDC torque of Eq. 28 into ``tau`` (history not yet shifted)."""
+def tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau):
+    """Write the conventional TDC torque of Eq. 28 into ``tau`` (history not yet shifted).
+
+    ``off`` are the offsets of :data:`TDC_LAYOUT`'s blocks in ``cs``.
+    """
     n = q.shape[0]
-    count = cs[3 * n]
-    mb0 = 3 * n + 1
+    q1, q2, tp, count_at, mb0 = off[0], off[1], off[2], off[3], off[4]
+    count = cs[count_at]
     inv_l2 = 1.0 / (L * L)
     for i in range(n):
         # Ĥ_i = τ_i(t − L) − Σ_j M̄_ij(t − L) q̈_j(t − L)   (Eq. 27, 29)
         h = 0.0
         if count >= 2.0:
-            h = cs[2 * n + i]
+            h = cs[tp + i]
             for j in range(n):
-                qdd_prev = (q[j] - 2.0 * cs[j] + cs[n + j]) * inv_l2
+                qdd_prev = (q[j] - 2.0 * cs[q1 + j] + cs[q2 + j]) * inv_l2
                 if use_model:
                     mij = cs[mb0 + i * n + j]
                 else:
@@ -64,16 +76,16 @@ def tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau):
 
 
 @nb.njit(cache=True)
-def tdc_commit(use_model, cs, q, Mn, tau):
+def tdc_commit(use_model, off, cs, q, Mn, tau):
     """Shift the TDC history after the final torque of this sample is known."""
     n = q.shape[0]
+    q1, q2, tp, count_at, mb0 = off[0], off[1], off[2], off[3], off[4]
     for i in range(n):
-        cs[n + i] = cs[i]
-        cs[i] = q[i]
-        cs[2 * n + i] = tau[i]
-    cs[3 * n] += 1.0
+        cs[q2 + i] = cs[q1 + i]
+        cs[q1 + i] = q[i]
+        cs[tp + i] = tau[i]
+    cs[count_at] += 1.0
     if use_model:
-        mb0 = 3 * n + 1
         for i in range(n):
             for j in range(n):
                 cs[mb0 + i * n + j] = Mn[i, j]
@@ -82,20 +94,20 @@ def tdc_commit(use_model, cs, q, Mn, tau):
 @nb.njit(cache=True)
 def tdc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
     """Conventional TDC update (Eq. 28–29)."""
-    Mbar, kD, kP, flags = cp
+    Mbar, kD, kP, flags, off = cp
     use_model = flags[0] > 0.5
-    tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
-    tdc_commit(use_model, cs, q, Mn, tau)
+    tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
+    tdc_commit(use_model, off, cs, q, Mn, tau)
 
 
 @nb.njit(cache=True)
 def tdc_tsm_pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
     """Proposed update (Eq. 31): TDC + ``k1 sat(s/φ) + k2 s`` with the PID surface ``s``."""
-    Mbar, kD, kP, lam, phi, N1, N2, flags = cp
+    Mbar, kD, kP, lam, phi, N1, N2, flags, off = cp
     use_model = flags[0] > 0.5
     n = q.shape[0]
-    tdc_core(Mbar, use_model, kD, kP, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
-    i0 = 3 * n + 1 + n * n
+    tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
+    i0 = off[5]
     for i in range(n):
         e = qr[i] - q[i]
         ed = qdr[i] - qd[i]
@@ -108,7 +120,7 @@ def tdc_tsm_pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
             x = -1.0
         # k1 = N1 k_fuzz, k2 = N2 k_fuzz (gain = k_fuzz from a tuner, 1 without one)
         tau[i] += N1[i] * gain[i] * x + N2[i] * gain[i] * s
-    tdc_commit(use_model, cs, q, Mn, tau)
+    tdc_commit(use_model, off, cs, q, Mn, tau)
 
 
 def _mbar_array(mbar: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -140,6 +152,8 @@ class TDC(Controller):
     """
 
     type_name: ClassVar[str] = "tdc"
+    layout: ClassVar[Layout] = TDC_LAYOUT
+    step: ClassVar[Any] = tdc_step
     keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P")
     defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model", "k_D": 20.0,
                                           "k_P": 5.0}
@@ -152,16 +166,21 @@ class TDC(Controller):
     def needs_model(self) -> bool:
         return self.M_bar == "model"
 
-    def step_function(self) -> Callable:
-        return tdc_step
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """``(M̄, k_D, k_P, [M̄ is "model"])``.
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         mb, flags = _mbar_array(self.M_bar, n)
         return (mb, as_array(self.k_D, n, "controller.k_D"),
                 as_array(self.k_P, n, "controller.k_P"), flags)
-
-    def state_size(self, n: int) -> int:
-        return 3 * n + 1 + n * n
 
     @classmethod
     def _common(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
@@ -200,6 +219,8 @@ class TDCTSMPID(TDC):
     """
 
     type_name: ClassVar[str] = "tdc-tsm-pid"
+    layout: ClassVar[Layout] = TDC_TSM_PID_LAYOUT
+    step: ClassVar[Any] = tdc_tsm_pid_step
     tunable: ClassVar[bool] = True
     keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P", "lambda1", "phi", "N1", "N2")
     defaults: ClassVar[dict[str, Any]] = {**TDC.defaults, "lambda1": 5.0, "phi": 0.1,
@@ -214,18 +235,23 @@ class TDCTSMPID(TDC):
     def surface_lambda(self) -> tuple[float, ...]:
         return self.lambda1
 
-    def step_function(self) -> Callable:
-        return tdc_tsm_pid_step
+    def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
+        """``(M̄, k_D, k_P, λ1, φ, N1, N2, [M̄ is "model"])``.
 
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
         mb, flags = _mbar_array(self.M_bar, n)
         vec = {k: as_array(getattr(self, k), n, f"controller.{k}")
                for k in ("k_D", "k_P", "lambda1", "phi", "N1", "N2")}
         return (mb, vec["k_D"], vec["k_P"], vec["lambda1"], vec["phi"], vec["N1"], vec["N2"],
                 flags)
-
-    def state_size(self, n: int) -> int:
-        return 3 * n + 1 + n * n + n
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int,

@@ -1,45 +1,67 @@
-"""Gain tuners that wrap a controller: the fuzzy tuner of Section 4.1.
+"""Gain tuners: the fuzzy tuner of Section 4.1, a part of kind ``"tuner"``.
 
-A tuner is a controller wrapper.  At each sample it computes a gain schedule
-``g`` (one value per coordinate) and hands it to the wrapped controller's
-update, which multiplies its tunable gains by ``g`` (for the proposed law,
-``k1 = N1 g`` and ``k2 = N2 g``, Eq. 31; for SMC, ``K g``; for PID, every gain).
-Any controller whose class sets ``tunable = True`` can be wrapped.
+A tuner computes, at each sample, one gain per coordinate and hands it to the
+controller's update, which multiplies its tunable gains by it (for the proposed
+law, ``k1 = N1 g`` and ``k2 = N2 g``, Eq. 31; for SMC, ``K g``; for PID, every
+gain).  Any controller whose class sets ``tunable = True`` can be tuned.
 
-The fuzzy tuner's inputs are the PID sliding surface and its rate,
+The tuner's compiled functions (signatures of :mod:`uvms.sim.loop`)::
+
+    tuner_features(tp, ts, k, t, L, q, qd, qr, qdr, x)   x: (n, features)
+    tuner_kernel(data_i, x_i) -> g_i                      one evaluation per coordinate
+
+The fuzzy tuner's features are the PID sliding surface and its rate,
 ``s = ė + λ e + (λ²/2) ∫e dt`` and ``ṡ`` by backward difference
-(READING.md §3), divided by scale factors and clipped to [−1, 1]; the output
-``k_fuzz ∈ [0, 1]`` comes from the Mamdani FIS of Table 2 evaluated by the
-compiled kernel of :mod:`uvms.fuzzy` (one evaluation per coordinate and sample).
+(READING.md §3), divided by scale factors and clipped to [−1, 1]; its kernel is
+the Mamdani FIS of Table 2 compiled by :mod:`uvms.fuzzy` (or a table of its
+surface), and its output ``k_fuzz ∈ [0, 1]`` is the gain.  Each coordinate has
+its own copy of the kernel's data, so a FIS with state (the ``hold`` no-fire
+policy) keeps one state per coordinate.
 
-Tuner state ``ts``: ``[0, n)`` ∫e dt, ``[n, 2n)`` previous ``s``.
+Tuner state ``ts``: :data:`FUZZY_LAYOUT` (``integral`` ∫e dt, ``s_prev`` the previous ``s``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 
-from uvms.control.base import Controller, as_array, check_keys, per_dof
+from uvms.control.base import REGISTRY, Controller, as_array, check_keys, per_dof
 from uvms.errors import ConfigError
+from uvms.fuzzy import load_fis, paper_fis
+from uvms.fuzzy.table import SurfaceTable, surface_table, table_eval
+from uvms.parts import BuildContext, Layout, Part, Registry
+
+__all__ = ["FUZZY_LAYOUT", "SURFACES", "TUNERS", "FuzzyGainTuner", "SurfaceTable",
+           "fuzzy_inputs", "resolve_fis", "surface_table", "table_eval"]
+
+#: Registry of ``controller.tuner.type`` names (``"none"`` means no tuner).
+TUNERS: Registry = Registry("tuner", "controller.tuner.type")
+
+#: State of the fuzzy tuner.
+FUZZY_LAYOUT = Layout(integral=lambda n: n, s_prev=lambda n: n)
 
 
 @nb.njit(cache=True)
-def fuzzy_inputs(tp, ts, k, L, e, ed, xin):
+def fuzzy_inputs(tp, ts, k, t, L, q, qd, qr, qdr, xin):
     """Fill ``xin[i] = (clip(s_i / s_scale_i), clip(ṡ_i / ṡ_scale_i))`` and update ``ts``."""
-    lam, s_scale, sd_scale = tp
-    n = e.shape[0]
+    lam, s_scale, sd_scale, off = tp
+    n = q.shape[0]
+    i_int, i_prev = off[0], off[1]
     for i in range(n):
-        ts[i] += e[i] * L
-        s = ed[i] + lam[i] * e[i] + 0.5 * lam[i] * lam[i] * ts[i]
+        e = qr[i] - q[i]
+        ed = qdr[i] - qd[i]
+        ts[i_int + i] += e * L
+        s = ed + lam[i] * e + 0.5 * lam[i] * lam[i] * ts[i_int + i]
         sdot = 0.0
         if k > 0:
-            sdot = (s - ts[n + i]) / L
-        ts[n + i] = s
+            sdot = (s - ts[i_prev + i]) / L
+        ts[i_prev + i] = s
         a = s / s_scale[i]
         b = sdot / sd_scale[i]
         xin[i, 0] = min(1.0, max(-1.0, a))
@@ -66,16 +88,12 @@ def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
     """
     if spec in _FIS_CACHE:
         return _FIS_CACHE[spec]
-    import uvms.fuzzy as fz
-
     if spec == "paper":
-        fis = fz.paper_fis()
+        fis = paper_fis()
     else:
-        import os
-
         if not os.path.exists(spec):
             raise ConfigError(field, f"file not found: {spec!r}", "'paper' or a .fis/.fll path")
-        fis = fz.load_fis(spec)
+        fis = load_fis(spec)
     n_in, n_out = len(getattr(fis, "inputs", ())), len(getattr(fis, "outputs", ()))
     if n_in != 2 or n_out < 1:
         raise ConfigError(field, f"the FIS has {n_in} inputs and {n_out} outputs",
@@ -90,165 +108,76 @@ _COMPILED: dict[tuple[int, str, int], Any] = {}
 SURFACES = ("exact", "table")
 
 
-class SurfaceTable(NamedTuple):
-    """A FIS surface sampled on a regular grid, evaluated by bilinear interpolation.
-
-    Same ``(fn, data)`` shape as :class:`uvms.fuzzy.compiled.CompiledFIS`:
-    ``fn(data, x)`` with ``data = (values (m, m), lo (2,), step (2,))``.
-    """
-
-    fn: Any
-    data: tuple
-
-
-@nb.njit(cache=True)
-def table_eval(data, x):
-    """Bilinear interpolation of the sampled surface at ``x`` (clipped to the grid)."""
-    values, lo, step = data
-    m0 = values.shape[0] - 1
-    m1 = values.shape[1] - 1
-    u = (x[0] - lo[0]) / step[0]
-    v = (x[1] - lo[1]) / step[1]
-    u = min(float(m0), max(0.0, u))
-    v = min(float(m1), max(0.0, v))
-    i = min(int(u), m0 - 1)
-    j = min(int(v), m1 - 1)
-    fu = u - i
-    fv = v - j
-    return ((1.0 - fu) * ((1.0 - fv) * values[i, j] + fv * values[i, j + 1])
-            + fu * ((1.0 - fv) * values[i + 1, j] + fv * values[i + 1, j + 1]))
-
-
-def surface_table(fis: Any, points: int = 401) -> SurfaceTable:
-    """Sample a two-input FIS on ``points × points`` nodes of [−1, 1]², cached on disk.
-
-    Parameters
-    ----------
-    fis : FIS
-        Two inputs on [−1, 1] (the tuner clips its inputs to that square).
-    points : int
-        Nodes per input.
-
-    Returns
-    -------
-    SurfaceTable
-    """
-    import hashlib
-    import io
-    import pickle
-
-    from uvms.cache import cache_dir
-    from uvms.fileio import write_bytes_atomic
-
-    key = hashlib.sha256(pickle.dumps((fis, points))).hexdigest()[:20]
-    path = cache_dir("fuzzy-tables") / f"surface_{key}.npy"
-    if path.exists():
-        values = np.load(path)
-    else:
-        grid = np.linspace(-1.0, 1.0, points)
-        S, SD = np.meshgrid(grid, grid, indexing="ij")
-        values = np.ascontiguousarray(np.asarray(fis.evaluate(S, SD), dtype=np.float64))
-        buf = io.BytesIO()
-        np.save(buf, values)
-        write_bytes_atomic(path, buf.getvalue())
-    step = 2.0 / (points - 1)
-    return SurfaceTable(table_eval, (values, as_array([-1.0, -1.0]), as_array([step, step])))
-
-
+@TUNERS.register
 @dataclasses.dataclass(frozen=True)
-class FuzzyGainTuner(Controller):
-    """Fuzzy gain scheduling wrapped around a tunable controller (Section 4.1, Table 2).
+class FuzzyGainTuner(Part):
+    """Fuzzy gain scheduling of a tunable controller (Section 4.1, Table 2).
 
     Parameters
     ----------
-    L : float
-        Control period [s]; must equal the wrapped controller's.
-    inner : Controller
-        The controller whose gains are scheduled.
     fis : object
         A FIS with two inputs (``s``, ``ṡ`` on [−1, 1]) and one output on [0, 1]
         (default: :func:`uvms.fuzzy.paper_fis`).
     lam : tuple of float
-        Slope λ of the surface fed to the FIS (default: the inner controller's λ).
+        Slope λ of the surface fed to the FIS [1/s] (default in scenarios: the
+        controller's λ).
     s_scale, sdot_scale : tuple of float
         Scale factors dividing ``s`` and ``ṡ`` before clipping (READING.md §3; ours).
     fis_name : str
         How the FIS was named in the scenario (for the record).
-    surface : {"table", "exact"}
+    surface : {"exact", "table"}
         ``"exact"`` (default): the compiled Mamdani kernel at every sample;
         ``"table"``: its surface sampled on a 401 × 401 grid of [−1, 1]² and
-        interpolated bilinearly (somewhat faster, approximate; the interpolation
-        error is documented in docs/simulation.md).
+        interpolated bilinearly (approximate; the interpolation error is
+        documented in docs/simulation.md).
     """
 
+    kind: ClassVar[str] = "tuner"
     type_name: ClassVar[str] = "fuzzy"
-    keys: ClassVar[tuple[str, ...]] = ("type", "fis", "lambda", "s_scale", "sdot_scale",
-                                       "surface")
+    keys: ClassVar[tuple[str, ...]] = ("fis", "lambda", "s_scale", "sdot_scale", "surface")
     defaults: ClassVar[dict[str, Any]] = {"fis": "paper", "s_scale": 5.0, "sdot_scale": 50.0,
                                           "surface": "exact"}
+    layout: ClassVar[Layout] = FUZZY_LAYOUT
+    #: Features per coordinate fed to the kernel: (s, ṡ).
+    features: ClassVar[int] = 2
 
-    inner: Controller | None = None
     fis: Any = None
     lam: tuple[float, ...] = ()
     s_scale: tuple[float, ...] = ()
     sdot_scale: tuple[float, ...] = ()
     fis_name: str = "paper"
-    surface: str = "table"
+    surface: str = "exact"
 
     def __post_init__(self) -> None:
-        if self.inner is None or not self.inner.tunable:
-            name = getattr(self.inner, "type_name", None)
-            raise ConfigError("controller.tuner", f"controller {name!r} has no gains to tune",
-                              "a tunable controller (tdc-tsm-pid, smc, pid)")
-        if self.L != self.inner.L:
-            raise ConfigError("controller.tuner", "period differs from the wrapped controller's")
+        if self.fis is None:
+            object.__setattr__(self, "fis", resolve_fis("paper"))
+        _surface("controller.tuner.surface", self.surface)
 
-    # Everything that computes τ is the wrapped controller's.
-    @property
-    def needs_model(self) -> bool:
-        return self.inner.needs_model
+    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
+        """Parameter tuple ``tp`` of :func:`fuzzy_inputs`: ``(λ, s_scale, ṡ_scale, offsets)``.
 
-    @property
-    def nominal(self) -> str:
-        return self.inner.nominal
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run.
 
-    @property
-    def surface_lambda(self) -> tuple[float, ...] | None:
-        return self.inner.surface_lambda
-
-    @property
-    def base(self) -> Controller:
-        return self.inner
-
-    def step_function(self) -> Callable:
-        return self.inner.step_function()
-
-    def pack(self, n: int) -> tuple[np.ndarray, ...]:
-        return self.inner.pack(n)
-
-    def state_size(self, n: int) -> int:
-        return self.inner.state_size(n)
-
-    def tuner_parts(self) -> FuzzyGainTuner:
-        return self
-
-    # The tuner's own part.
-    def inputs_function(self) -> Callable:
-        """The ``numba.njit`` function computing the FIS inputs (:func:`fuzzy_inputs`)."""
-        return fuzzy_inputs
-
-    def tuner_pack(self, n: int) -> tuple[np.ndarray, ...]:
-        """Parameter tuple ``tp`` of :func:`fuzzy_inputs`."""
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
+        n = ctx.n
         return (as_array(self.lam, n, "controller.tuner.lambda"),
                 as_array(self.s_scale, n, "controller.tuner.s_scale"),
-                as_array(self.sdot_scale, n, "controller.tuner.sdot_scale"))
+                as_array(self.sdot_scale, n, "controller.tuner.sdot_scale"),
+                self.layout.offsets(n))
 
-    def tuner_state_size(self, n: int) -> int:
-        """Length of the tuner state ``ts``."""
-        return 2 * n
+    def kernel(self) -> Any:
+        """The FIS as ``(fn, data)``, built once per process, FIS object and surface mode.
 
-    def compiled_fis(self) -> Any:
-        """The FIS as ``(fn, data)``, built once per process, FIS object and surface mode."""
+        Returns
+        -------
+        CompiledFIS or SurfaceTable
+        """
         key = (id(self.fis), self.surface, 401)
         hit = _COMPILED.get(key)
         if hit is None or hit[0] is not self.fis:
@@ -257,53 +186,118 @@ class FuzzyGainTuner(Controller):
             _COMPILED[key] = hit
         return hit[1]
 
-    @classmethod
-    def wrap(cls, inner: Controller, cfg: Mapping[str, Any], n: int,
-             prefix: str = "controller.tuner") -> FuzzyGainTuner:
-        """Wrap ``inner`` using a scenario's ``[controller.tuner]`` table.
+    @property
+    def kernel_state(self) -> bool:
+        """Whether the kernel keeps state in its data (the FIS's ``hold`` no-fire policy)."""
+        return self.surface == "exact" and getattr(self.fis, "no_fire", None) == "hold"
+
+    def kernel_data(self, ctx: BuildContext) -> tuple:
+        """One kernel data item per coordinate, fresh for each run.
+
+        A compiled FIS keeps the ``hold`` policy's last value in its data, so with that
+        policy each coordinate gets its own copy, reset (:attr:`kernel_state`); a kernel
+        without state reads one shared copy (the loop then uses the first item only).
 
         Parameters
         ----------
-        inner : Controller
-            The controller to tune.
+        ctx : BuildContext
+            The run.
+
+        Returns
+        -------
+        tuple
+        """
+        kern = self.kernel()
+        if not self.kernel_state:
+            return (kern.data,) * ctx.n
+        out = []
+        for _ in range(ctx.n):
+            own = kern.copy()
+            own.reset()
+            out.append(own.data)
+        return tuple(out)
+
+    def functions(self) -> dict[str, Callable[..., Any]]:
+        """``tuner_features`` and ``tuner_kernel``.
+
+        Returns
+        -------
+        dict of str to numba dispatcher
+        """
+        return {"tuner_features": fuzzy_inputs, "tuner_kernel": self.kernel().fn}
+
+    @classmethod
+    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller.tuner",
+                controller: Controller | None = None) -> dict[str, Any]:
+        """The ``[controller.tuner]`` table with defaults filled in.
+
+        Parameters
+        ----------
         cfg : mapping
-            Keys ``fis`` (default ``"paper"``), ``lambda`` (default: inner's λ or 5),
-            ``s_scale`` (default 5), ``sdot_scale`` (default 50).
+            The table (``type`` included).
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
+        controller : Controller, optional
+            The tuned controller (its λ is the default ``lambda``).
+
+        Returns
+        -------
+        dict
+        """
+        out = {**cls.defaults, **cfg, "type": cls.type_name}
+        cls.from_config(out, n, prefix, controller=controller)
+        return out
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller.tuner",
+                    controller: Controller | None = None) -> FuzzyGainTuner:
+        """Build the tuner from a scenario's ``[controller.tuner]`` table.
+
+        Parameters
+        ----------
+        cfg : mapping
+            Keys ``fis`` (default ``"paper"``), ``lambda`` (default: the controller's
+            λ, else 5), ``s_scale`` (default 5), ``sdot_scale`` (default 50),
+            ``surface`` (default ``"exact"``).
         n : int
             Number of coordinates.
         prefix : str
             Dotted prefix for error messages.
+        controller : Controller, optional
+            The tuned controller: it must be tunable; its λ is the default ``lambda``.
 
         Returns
         -------
         FuzzyGainTuner
         """
-        check_keys(cfg, cls.keys, prefix)
-        fis_name = cfg.get("fis", "paper")
+        check_keys(cfg, ("type", *cls.keys), prefix)
+        if controller is not None and not controller.tunable:
+            raise ConfigError(prefix, f"controller {controller.type_name!r} has no gains to tune",
+                              "a tunable controller (" + ", ".join(
+                                  name for name, c in REGISTRY.items() if c.tunable) + ")")
+        fis_name = cfg.get("fis", cls.defaults["fis"])
         if not isinstance(fis_name, str):
             raise ConfigError(f"{prefix}.fis", f"must be a string, got {fis_name!r}",
                               "'paper' or a .fis/.fll path")
-        lam_default = inner.surface_lambda or 5.0
+        lam_default = (controller.surface_lambda if controller is not None else None) or 5.0
+        lam_value = cfg.get("lambda", list(lam_default) if isinstance(lam_default, tuple)
+                            else lam_default)
         return cls(
-            L=inner.L,
-            inner=inner,
             fis=resolve_fis(fis_name, f"{prefix}.fis"),
-            lam=per_dof(f"{prefix}.lambda", cfg.get("lambda", list(lam_default)
-                                                    if isinstance(lam_default, tuple)
-                                                    else lam_default), n, positive=True),
-            s_scale=per_dof(f"{prefix}.s_scale", cls.default(cfg, "s_scale"), n, positive=True),
-            sdot_scale=per_dof(f"{prefix}.sdot_scale", cls.default(cfg, "sdot_scale"), n,
+            lam=per_dof(f"{prefix}.lambda", lam_value, n, positive=True),
+            s_scale=per_dof(f"{prefix}.s_scale", cfg.get("s_scale", cls.defaults["s_scale"]), n,
+                            positive=True),
+            sdot_scale=per_dof(f"{prefix}.sdot_scale",
+                               cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n,
                                positive=True),
             fis_name=fis_name,
-            surface=_surface(f"{prefix}.surface", cls.default(cfg, "surface")),
+            surface=_surface(f"{prefix}.surface", cfg.get("surface", cls.defaults["surface"])),
         )
 
 
 def _surface(field: str, value: Any) -> str:
-    if value not in SURFACES:
+    if not isinstance(value, str) or value not in SURFACES:
         raise ConfigError(field, f"unknown value {value!r}", ", ".join(SURFACES))
     return value
-
-
-#: Registry of tuner names -> wrapper classes.
-TUNERS: dict[str, type[FuzzyGainTuner]] = {"fuzzy": FuzzyGainTuner}

@@ -12,7 +12,11 @@ from uvms.fuzzy.compiled import CompiledFIS, NoFireError
 from uvms.fuzzy.io import load_fis, save_fis
 from uvms.fuzzy.model import FIS, Rule, Variable, as_variable
 from uvms.fuzzy.paper import paper_fis
+from uvms.fuzzy.table import SurfaceTable, surface_table, table_eval
 from uvms.fuzzy.terms import Term
 
-__all__ = ["FIS", "Rule", "Variable", "Term", "CompiledFIS", "NoFireError", "as_variable", "paper_fis", "load_fis", "save_fis"]
+__all__ = [
+    "FIS", "Rule", "Variable", "Term", "CompiledFIS", "NoFireError", "as_variable", "paper_fis",
+    "load_fis", "save_fis", "SurfaceTable", "surface_table", "table_eval",
+]
 

@@ -8,8 +8,8 @@ input terms, ``max`` aggregation, ``min``/``prod`` implication, exact centroid
 and at most two output terms overlapping between consecutive vertices (a fuzzy
 partition, as the paper's) -- this module writes a Python module with every
 parameter as a literal and every loop unrolled, into the cache folder
-``uvms.cache.cache_dir("fuzzy")``, named by the hash of its source, and
-imports it.  Its functions are module-level ``numba.njit(cache=True)``, so they
+``uvms.cache.cache_dir("fuzzy")``, named by a hash of its source and of the
+files it calls (:data:`DEPS`), and imports it (:func:`uvms.cache.load_generated`).  Its functions are module-level ``numba.njit(cache=True)``, so they
 are cached across processes, and have the signatures of
 :func:`uvms.fuzzy._kernel.eval_first` and :func:`~uvms.fuzzy._kernel.eval_batch`:
 the packed data is still the ``(I, F)`` pair, read only for the ``hold``
@@ -23,22 +23,43 @@ instead of 5 s).
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable
-from pathlib import Path
 from types import ModuleType
+from typing import Any
 
-from uvms.fileio import import_generated, write_text_atomic
-from uvms.fuzzy.model import FIS
+from uvms.cache import load_generated
 from uvms.fuzzy.terms import KIND_CODES
 
-#: bump when the generated text changes meaning
-GENERATOR_VERSION = "5"
-_LOADED: dict[str, ModuleType] = {}
+#: :class:`uvms.fuzzy.model.FIS`, not imported: that module imports this one (through
+#: :mod:`uvms.fuzzy.compiled`), and this one only reads a FIS's fields.
+FIS = Any
+
+#: What the generated code runs besides its own text (it imports and inlines their
+#: functions): the digests of these files are part of the module's name, so that an
+#: edit of one of them gives a new module (and a new Numba cache entry).
+DEPS = ("uvms.fuzzy._codegen", "uvms.fuzzy._kfast", "uvms.fuzzy._kmf")
 
 
-def _digest(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+def one_sided(xs: tuple[float, ...], ys: tuple[float, ...], a: float, b: float) -> tuple[float, float]:
+    """Values at ``a`` and ``b`` of the linear piece of a term on ``[a, b]``.
+
+    ``[a, b]`` lies between consecutive points of a set containing every vertex,
+    so the term is one linear function on it (the values are one-sided limits:
+    a vertical edge at ``a`` or ``b`` does not leak in).  Outside its vertices a
+    term keeps its end values.  Shared with :func:`uvms.fuzzy.compiled.fast_tables`.
+    """
+    if b <= xs[0]:
+        return ys[0], ys[0]
+    if a >= xs[-1]:
+        return ys[-1], ys[-1]
+    for j in range(len(xs) - 1):
+        x0, x1 = xs[j], xs[j + 1]
+        if x0 <= a and b <= x1 and x0 < x1:
+            s = (ys[j + 1] - ys[j]) / (x1 - x0)
+            ya = ys[j] if a == x0 else ys[j] + s * (a - x0)
+            yb = ys[j + 1] if b == x1 else ys[j] + s * (b - x0)
+            return ya, yb
+    raise AssertionError("interval not inside one linear piece")
 
 
 def eligible(fis: FIS) -> bool:
@@ -55,8 +76,6 @@ def eligible(fis: FIS) -> bool:
 
 def _intervals(fis: FIS) -> list[tuple[float, float, list[tuple[int, float, float]]]]:
     """Static intervals of the output: ``(a, b, [(term, ya, yb), ...])`` (see ``fast_tables``)."""
-    from uvms.fuzzy.compiled import _one_sided
-
     v = fis.outputs[0]
     verts = [tuple(map(float, t.vertices()[0])) for t in v.terms]
     pts = sorted({v.low, v.high} | {x for xs in verts for x in xs if v.low < x < v.high})
@@ -65,7 +84,7 @@ def _intervals(fis: FIS) -> list[tuple[float, float, list[tuple[int, float, floa
         ents = []
         for j, t in enumerate(v.terms):
             txs, tys = t.vertices()
-            fa, fb = _one_sided(tuple(map(float, txs)), tuple(map(float, tys)), a, b)
+            fa, fb = one_sided(tuple(map(float, txs)), tuple(map(float, tys)), a, b)
             if fa != 0.0 or fb != 0.0:
                 ents.append((j, fa, fb))
         out.append((a, b, ents))
@@ -247,21 +266,9 @@ def eval_batch(data, xs, out):
 
 
 def module_for(fis: FIS) -> ModuleType:
-    """The generated module (``eval_first``, ``eval_batch``) of an eligible ``fis``."""
-    from uvms.cache import cache_dir
-    from uvms.fuzzy import _kfast, _kmf
+    """The generated module (``eval_first``, ``eval_batch``) of an eligible ``fis``.
 
-    src = _source(fis)
-    deps = f"# generator {GENERATOR_VERSION} _kfast {_digest(_kfast.__file__)} _kmf {_digest(_kmf.__file__)}\n"
-    src = src + deps
-    key = hashlib.sha256(src.encode()).hexdigest()[:20]
-    if key in _LOADED:
-        return _LOADED[key]
-    folder = cache_dir("fuzzy")
-    name = f"uvms_fis_{key}"
-    path = folder / f"{name}.py"
-    if not path.exists():
-        write_text_atomic(path, src)
-    module = import_generated(path, name)
-    _LOADED[key] = module
-    return module
+    Written to ``cache_dir("fuzzy")/uvms_fis_<key>.py`` by :func:`uvms.cache.load_generated`,
+    the key hashing the source and the files of :data:`DEPS`.
+    """
+    return load_generated("fuzzy", _source(fis), DEPS, name_prefix="uvms_fis")

@@ -28,6 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
+from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy import _kfast, _kmodes
 from uvms.fuzzy._kmf import (  # H_*: header positions of the fields
     AGG_OP, AND_OP, DEF_BISECTOR, DEF_CAVG, DEF_CENTROID, DEF_LOM, DEF_SOM, DEFUZZ,
@@ -40,6 +41,10 @@ from uvms.fuzzy._kmf import (  # H_*: header positions of the fields
 )
 
 __all__ = ["eval_first", "eval_batch"]
+
+
+# the cached code of this module's functions contains the functions they call from these
+numba_cache_depends_on(__file__, ("uvms.fuzzy._kfast", "uvms.fuzzy._kmodes", "uvms.fuzzy._kmf"))
 
 
 @njit(cache=True)

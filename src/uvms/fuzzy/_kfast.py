@@ -36,6 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy._kmf import (
     AND_OP, H_FAST_F, H_FAST_I, H_HAS_STATE, H_NOFIRE_VAL, H_STATE, POL_DEFAULT, POL_HOLD, POLICY, H_IN_KIND, H_IN_PAR, H_RULE_ANT,
     H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_FIRE, H_S_LEV, H_S_MU, KIND_PWL, N_IN, N_OUT,
@@ -61,6 +62,10 @@ FF_ST = 13  # scratch: crossing parameters t in [0, 1]
 FF_MEM = 14  # input terms as rows of MEM_W: kind code, variable, low, high, p0..p3, 1/(p1-p0), 1/(p3-p2)
 FI_HDR = 15
 MEM_W = 10
+
+
+# the cached code of this module's functions contains the functions they call from these
+numba_cache_depends_on(__file__, ("uvms.fuzzy._kmf",))
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -52,10 +52,20 @@ globals().update({"H_" + name.upper(): pos for name, pos in FIELD.items()})
 
 # option indices into iopt
 N_IN, N_OUT, N_RULES, AND_OP, OR_OP, IMP_OP, AGG_OP, DEFUZZ, MODE, N_SAMPLES, POLICY = range(11)
+
+#: The options of a FIS (:class:`uvms.fuzzy.model.FIS` validates against them); the
+#: index of a name is its code in ``iopt``.
+AND_METHODS = ("min", "prod")
+OR_METHODS = ("max", "probor")
+IMPLICATIONS = ("min", "prod")
+AGGREGATIONS = ("max", "probor")
+DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom", "centre_average")
+MODES = ("exact", "matlab", "skfuzzy")
+NO_FIRE = ("default", "hold", "raise")
 # codes
-DEF_CENTROID, DEF_BISECTOR, DEF_MOM, DEF_SOM, DEF_LOM, DEF_CAVG = range(6)
-MODE_EXACT, MODE_MATLAB, MODE_SKFUZZY = range(3)
-POL_DEFAULT, POL_HOLD, POL_RAISE = range(3)
+DEF_CENTROID, DEF_BISECTOR, DEF_MOM, DEF_SOM, DEF_LOM, DEF_CAVG = range(len(DEFUZZIFIERS))
+MODE_EXACT, MODE_MATLAB, MODE_SKFUZZY = range(len(MODES))
+POL_DEFAULT, POL_HOLD, POL_RAISE = range(len(NO_FIRE))
 KIND_PWL = 7
 KIND_SINGLETON = 6
 

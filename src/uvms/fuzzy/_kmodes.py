@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy._kmf import (
     AGG_OP, DEF_BISECTOR, DEF_CENTROID, DEF_LOM, DEF_MOM, DEF_SOM, DEFUZZ, IMP_OP,
     MAX_TOL, N_RULES, N_SAMPLES, FISData, agg_val, interp0,
@@ -39,6 +40,10 @@ _WG = np.array([
     0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
     0.381830050505118944950369775488975, 0.417959183673469387755102040816327,
 ])
+
+
+# the cached code of this module's functions contains the functions they call from these
+numba_cache_depends_on(__file__, ("uvms.fuzzy._kmf",))
 
 
 @njit(cache=True)

@@ -1,16 +1,28 @@
-"""Lowering a :class:`~uvms.fuzzy.model.FIS` to the arrays of the compiled kernel.
+"""Lowering a :class:`~uvms.fuzzy.model.FIS` to the arrays of the compiled kernels.
 
-:func:`compile_fis` returns a :class:`CompiledFIS` ``(fn, data)``: ``fn`` is the
-module-level ``numba.njit(cache=True)`` function :func:`uvms.fuzzy._kernel.eval_first`
-and ``data`` a tuple ``(I, F)`` of an int64 and a float64 array holding the whole
-system (options, parameters, rules, no-fire state and scratch space), so a
-compiled simulation loop can take both as arguments::
+:func:`compile_fis` returns a :class:`CompiledFIS` ``(fn, data)``.  ``data`` is a
+tuple ``(I, F)`` of an int64 and a float64 array holding the whole system
+(options, parameters, rules, the fast lane's tables, no-fire state and scratch
+space; :func:`build_data`).  ``fn`` is a module-level ``numba.njit(cache=True)``
+function ``fn(data, x) -> float`` evaluating the first output, one of two:
+
+- the generated straight-line ``eval_first`` of :mod:`uvms.fuzzy._codegen`, when
+  the system qualifies (:func:`uvms.fuzzy._codegen.eligible`: the paper's FIS
+  does);
+- otherwise the table-driven :func:`uvms.fuzzy._kernel.eval_first`, which takes
+  the fast lane of :mod:`uvms.fuzzy._kfast` for an output that allows it and the
+  general path of :mod:`uvms.fuzzy._kernel` and :mod:`uvms.fuzzy._kmodes` for
+  the others.
+
+Both read the same ``data``, so a compiled simulation loop can take them as
+arguments::
 
     @numba.njit(cache=True)
     def loop(fn, data, xs, out):
         for i in range(xs.shape[0]):
             out[i] = fn(data, xs[i])
 
+:func:`batch_function` gives the ``eval_batch(data, xs, out)`` of the same module.
 The scratch arrays and the ``hold`` state live in ``data``: one ``data`` must not
 be used by two threads at once; :meth:`CompiledFIS.copy` gives an independent one.
 """
@@ -26,10 +38,17 @@ import numpy as np
 from uvms.errors import ConfigError, UVMSError
 from uvms.fuzzy import _codegen
 from uvms.fuzzy import _kernel as K
-from uvms.fuzzy._kmf import FIELD, HDR, INT_FIELDS, N_OPT, TWO_D_FIELDS, FISData
-from uvms.fuzzy.model import AGGREGATIONS, AND_METHODS, DEFUZZIFIERS, FIS, IMPLICATIONS, MODES, NO_FIRE, OR_METHODS
+from uvms.fuzzy import _kfast as KF
+from uvms.fuzzy._codegen import one_sided
+from uvms.fuzzy._kmf import (
+    AGGREGATIONS, AND_METHODS, DEFUZZIFIERS, FIELD, HDR, IMPLICATIONS, INT_FIELDS, MODES, N_OPT, NO_FIRE,
+    OR_METHODS, TWO_D_FIELDS, FISData,
+)
 from uvms.fuzzy.terms import KIND_CODES, Term, membership
 
+#: :class:`uvms.fuzzy.model.FIS`, which is not imported here: that module imports this one
+#: (``FIS.compile`` and ``FIS.evaluate``), and this one only reads a FIS's fields.
+FIS = Any
 
 #: batches at least this long use the generated ``eval_batch`` when there is one
 GENERATED_BATCH_MIN = 4096
@@ -45,7 +64,8 @@ class CompiledFIS(NamedTuple):
     Attributes
     ----------
     fn : numba dispatcher
-        :func:`uvms.fuzzy._kernel.eval_first`.
+        The generated ``eval_first`` of :mod:`uvms.fuzzy._codegen` for a system
+        that qualifies, else :func:`uvms.fuzzy._kernel.eval_first`.
     data : tuple of (int64 ndarray, float64 ndarray)
         The packed system ``(I, F)``; :meth:`views` names its parts.
     """
@@ -135,28 +155,6 @@ def _universe(fis: FIS, name: str, lo: float, hi: float) -> np.ndarray:
     return np.asarray(given, dtype=np.float64)
 
 
-def _one_sided(xs: tuple[float, ...], ys: tuple[float, ...], a: float, b: float) -> tuple[float, float]:
-    """Values at ``a`` and ``b`` of the linear piece of a term on ``[a, b]``.
-
-    ``[a, b]`` lies between consecutive points of a set containing every vertex,
-    so the term is one linear function on it (the values are one-sided limits:
-    a vertical edge at ``a`` or ``b`` does not leak in).  Outside its vertices a
-    term keeps its end values.
-    """
-    if b <= xs[0]:
-        return ys[0], ys[0]
-    if a >= xs[-1]:
-        return ys[-1], ys[-1]
-    for j in range(len(xs) - 1):
-        x0, x1 = xs[j], xs[j + 1]
-        if x0 <= a and b <= x1 and x0 < x1:
-            s = (ys[j + 1] - ys[j]) / (x1 - x0)
-            ya = ys[j] if a == x0 else ys[j] + s * (a - x0)
-            yb = ys[j + 1] if b == x1 else ys[j] + s * (b - x0)
-            return ya, yb
-    raise AssertionError("interval not inside one linear piece")
-
-
 def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Tables of the fast lane (:mod:`uvms.fuzzy._kfast`) as ``(fast_i, fast_f)``.
 
@@ -182,7 +180,7 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
                 ivb.append(b)
                 for j, t in enumerate(v.terms):
                     txs, tys = t.vertices()
-                    fa, fb = _one_sided(tuple(map(float, txs)), tuple(map(float, tys)), a, b)
+                    fa, fb = one_sided(tuple(map(float, txs)), tuple(map(float, tys)), a, b)
                     if fa != 0.0 or fb != 0.0:  # terms identically zero here add nothing
                         ents.append(first + j)
                         ya.append(fa)
@@ -192,8 +190,6 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
         iv_out.append(len(iva))
         first += len(v.terms)
     n_t = 2 + n_max * n_max + n_max * (n_max - 1) // 2  # ends, clip and pairwise crossings
-    from uvms.fuzzy import _kfast as KF
-
     hdr_i = KF.FI_HDR
     fi = np.zeros(hdr_i, dtype=np.int64)
     fi[KF.FI_PROD] = 1 if fis.implication == "prod" else 0
@@ -228,7 +224,7 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
 
 
 def build_data(fis: FIS, fast: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """Lower ``fis`` to the kernel's arrays (see :class:`uvms.fuzzy._kernel.FISData`).
+    """Lower ``fis`` to the kernels' arrays ``(I, F)`` (fields: :data:`uvms.fuzzy._kmf.FISData`).
 
     ``fast=False`` disables the fast lane (:func:`fast_tables`), for tests.
     """

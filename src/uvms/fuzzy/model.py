@@ -1,7 +1,8 @@
 """The Mamdani fuzzy inference system: variables, rules, operators, defuzzifier.
 
 A :class:`FIS` is a frozen, validated description.  It evaluates itself three
-ways that share one compiled definition (:mod:`uvms.fuzzy._kernel`):
+ways that share one compiled system (:mod:`uvms.fuzzy.compiled`: the generated
+code of :mod:`uvms.fuzzy._codegen` or the kernels of :mod:`uvms.fuzzy._kernel`):
 
 - ``fis.evaluate(s, sdot)``: scalars give a float, arrays (broadcast) give an
   array; inputs are clipped to each input variable's range;
@@ -24,16 +25,15 @@ from typing import Any
 import numpy as np
 
 from uvms.errors import ConfigError
+from uvms.fuzzy._kmf import AGGREGATIONS, AND_METHODS, DEFUZZIFIERS, IMPLICATIONS, MODES, NO_FIRE, OR_METHODS
+from uvms.fuzzy.compiled import CompiledFIS, compile_fis, evaluate_fis
 from uvms.fuzzy.terms import Term
 from uvms.validation import check_real
 
-AND_METHODS = ("min", "prod")
-OR_METHODS = ("max", "probor")
-IMPLICATIONS = ("min", "prod")
-AGGREGATIONS = ("max", "probor")
-DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom", "centre_average")
-MODES = ("exact", "matlab", "skfuzzy")
-NO_FIRE = ("default", "hold", "raise")
+__all__ = [
+    "AGGREGATIONS", "AND_METHODS", "DEFUZZIFIERS", "FIS", "IMPLICATIONS", "MODES", "NO_FIRE",
+    "OR_METHODS", "Rule", "Variable", "as_variable",
+]
 
 
 @dataclass(frozen=True)
@@ -260,7 +260,7 @@ class FIS:
 
     def __getstate__(self) -> dict:
         # the compiled kernel (scratch, held state) is not part of the description:
-        # pickles (used as cache keys elsewhere) depend on the description only
+        # a pickle holds the description only
         state = dict(self.__dict__)
         state["_cache"] = {}
         return state
@@ -306,7 +306,7 @@ class FIS:
         return replace(self, **changes)
 
     # ------------------------------------------------------------ evaluation
-    def compile(self):  # noqa: ANN201 - avoid an import cycle in the annotation
+    def compile(self) -> CompiledFIS:
         """Build (once per FIS object) the compiled evaluator.
 
         Returns
@@ -314,8 +314,6 @@ class FIS:
         uvms.fuzzy.compiled.CompiledFIS
             ``fn(data, x) -> float`` (first output) and ``data``.
         """
-        from uvms.fuzzy.compiled import compile_fis
-
         if "compiled" not in self._cache:
             self._cache["compiled"] = compile_fis(self)
         return self._cache["compiled"]
@@ -337,8 +335,6 @@ class FIS:
         -------
         float, ndarray or dict
         """
-        from uvms.fuzzy.compiled import evaluate_fis
-
         return evaluate_fis(self, args, kwargs, output)
 
     def reset(self) -> None:

@@ -6,15 +6,21 @@ model of any spherical vehicle + DH manipulator described by a
 ``UVMSDescription``.  See ``docs/model.md`` for the conventions.
 """
 
-from uvms.model.analysis import mass_matrix_bounds, model_by_name, tdc_condition
+from uvms.model.analysis import mass_matrix_bounds, tdc_condition
 from uvms.model.description import DHLink, Mount, UVMSDescription, Vehicle
 from uvms.model.factory import build_model
 from uvms.model.model import Model, ModelKernels
 from uvms.model.paper4 import Paper4DOFParams, paper_4dof
 from uvms.model.paper8 import Paper8DOFParams, paper_8dof
+from uvms.model.registry import MODELS, NOMINAL_KINDS, ModelEntry, entry_of, model_by_name, model_entry
 
 __all__ = [
+    "MODELS",
+    "NOMINAL_KINDS",
     "DHLink",
+    "ModelEntry",
+    "model_entry",
+    "entry_of",
     "Model",
     "ModelKernels",
     "Mount",

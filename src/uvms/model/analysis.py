@@ -4,7 +4,6 @@
   the angular coordinates (``α`` of Eq. 30 is the lower one);
 - :func:`tdc_condition`: ``max_q ‖I − M(q)⁻¹ M̄‖₂``, which must stay below 1
   for the time-delay estimation to converge;
-- :func:`model_by_name`: ``"paper-4dof"`` / ``"paper-8dof"`` → model.
 
 ``M`` does not depend on the positions ``x, y, z`` (translations are cyclic
 coordinates), so only the angles are sampled: a full grid when there are at
@@ -222,26 +221,3 @@ def tdc_condition(model: Model, m_bar: Any, samples: int = 4096, seed: int = 0) 
     norms = np.linalg.svd(X, compute_uv=False)[:, 0]
     i = int(np.argmax(norms))
     return TDCCondition(worst=float(norms[i]), q_worst=Q[i].copy(), samples=len(Q))
-
-
-def model_by_name(name: str, **overrides: Any) -> Model:
-    """Build a built-in model by its scenario name.
-
-    Parameters
-    ----------
-    name : {"paper-4dof", "paper-8dof"}
-        Model name (``plant.model`` of a scenario).
-    **overrides
-        Parameter overrides and switches of the factory.
-
-    Returns
-    -------
-    Model
-    """
-    from uvms.model.paper4 import paper_4dof
-    from uvms.model.paper8 import paper_8dof
-
-    factories = {"paper-4dof": paper_4dof, "paper-8dof": paper_8dof}
-    if name not in factories:
-        raise ConfigError("model", f"unknown model {name!r}", ", ".join(factories))
-    return factories[name](**overrides)

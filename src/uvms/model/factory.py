@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from uvms.errors import ConfigError
 from uvms.model.description import VEHICLE_COORDINATES, UVMSDescription
 from uvms.model.model import Model, get_structure
+
+#: Modules whose code the derivation of a description runs (beyond
+#: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
+BUILDER_DEPS = ("uvms.model.builder", "uvms.model.description")
 
 
 def build_model(desc: UVMSDescription, params=None) -> Model:
@@ -17,7 +23,8 @@ def build_model(desc: UVMSDescription, params=None) -> Model:
     params : object, optional
         Parameter object stored as ``Model.params`` (must provide
         ``runtime_values()``, and ``replace(**changes)`` for
-        ``with_params``); default ``desc`` itself.
+        ``with_params``; a ``description()`` method if it is not a
+        ``UVMSDescription`` itself); default ``desc`` itself.
 
     Returns
     -------
@@ -26,10 +33,17 @@ def build_model(desc: UVMSDescription, params=None) -> Model:
     if not isinstance(desc, UVMSDescription):
         raise ConfigError("description", f"must be a UVMSDescription, got {type(desc).__name__}")
     angular = tuple(c not in VEHICLE_COORDINATES[:3] for c in desc.coordinates)
+
     def _derive():
         from uvms.model.builder import derive  # SymPy only when deriving
 
         return derive(desc)
 
-    st = get_structure(desc.structure(), _derive, angular)
-    return Model(st, desc if params is None else params)
+    st = get_structure(desc.structure(), _derive, angular, deps=BUILDER_DEPS)
+    return Model(st, desc if params is None else params, rebuild=_rebuild)
+
+
+def _rebuild(params: Any) -> Model:
+    """The model of a parameter object whose structure changed (``Model.with_params``)."""
+    desc = params.description() if hasattr(params, "description") else params
+    return build_model(desc, params=params)

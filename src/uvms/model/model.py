@@ -10,20 +10,19 @@ a new ``p``.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import pickle
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from types import ModuleType
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from uvms.cache import cache_dir
+from uvms.cache import cache_dir, cache_key, load_data, load_generated
 from uvms.errors import ConfigError
 from uvms.fileio import write_bytes_atomic
-from uvms.model import _files
 from uvms.validation import check_state
 
 
@@ -72,7 +71,7 @@ class CompiledStructure:
     Parameters
     ----------
     key : str
-        Cache key (hash of the structure description).
+        Cache key (:func:`structure_key`).
     names : tuple of str
         Generalized coordinate names.
     param_names : tuple of str
@@ -85,6 +84,8 @@ class CompiledStructure:
         Seconds spent deriving and generating code (0 when loaded from cache).
     from_cache : bool
         Whether the generated module was found on disk.
+    spec : dict
+        The structure description (as JSON reads it back) that the key hashes.
     """
 
     key: str
@@ -94,33 +95,62 @@ class CompiledStructure:
     kernels: ModelKernels
     derived_in: float
     from_cache: bool
+    spec: dict = dataclasses.field(default_factory=dict)
 
 
 _STRUCTURES: dict[str, CompiledStructure] = {}
 _DERIVERS: dict[str, Callable[[], Any]] = {}
 
+#: Source files every derivation runs (the Lagrange equations and the code
+#: generator); a builder adds its own (see :func:`get_structure`).
+DERIVATION_DEPS = ("uvms.model.symbolic", "uvms.model.codegen")
 
-def structure_key(structure: dict[str, Any]) -> str:
-    """Hash of a JSON-serialisable structure description (the cache key).
+
+def _canonical(structure: dict[str, Any]) -> dict[str, Any]:
+    """The structure as JSON reads it back (tuples become lists)."""
+    return json.loads(json.dumps(structure, sort_keys=True))
+
+
+def structure_key(structure: dict[str, Any], deps: Sequence[str] = ()) -> str:
+    """The cache key of a model structure (:func:`uvms.cache.cache_key`).
 
     Parameters
     ----------
     structure : dict
         Everything that changes the symbolic derivation (active coordinates,
-        DH structure, switches), but no parameter values.
+        DH structure, switches), but no parameter values; JSON-serialisable.
+    deps : sequence of str
+        Modules of the builder that derives this structure, in addition to
+        :data:`DERIVATION_DEPS`; their source digests are part of the key, so
+        an edit of the derivation gives new kernels.
 
     Returns
     -------
     str
-        A 20-character hexadecimal key.
+        A 20-character hexadecimal key (it also covers the uvms, Python,
+        SymPy, Numba, llvmlite and NumPy versions).
     """
-    blob = json.dumps({"structure": structure, "codegen": _files.CODEGEN_VERSION},
-                      sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+    return cache_key("models", _canonical(structure),
+                     deps=tuple(dict.fromkeys((*DERIVATION_DEPS, *deps))))
+
+
+def _pickle_path(key: str) -> Path:
+    return cache_dir("models") / f"uvms_model_{key}.sym.pickle"
+
+
+def _complete(structure: dict[str, Any]) -> Callable[[ModuleType], bool]:
+    """Check that a generated module has every kernel and the metadata of ``structure``."""
+    def check(mod: ModuleType) -> bool:
+        meta = getattr(mod, "META", None)
+        return (isinstance(meta, dict) and meta.get("structure") == structure
+                and isinstance(meta.get("names"), list) and isinstance(meta.get("param_names"), list)
+                and all(callable(getattr(mod, k, None)) for k in ModelKernels._fields))
+
+    return check
 
 
 def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
-                  angular: tuple[bool, ...]) -> CompiledStructure:
+                  angular: tuple[bool, ...], deps: Sequence[str] = ()) -> CompiledStructure:
     """Load the kernels of a structure from the cache, deriving them if absent.
 
     Parameters
@@ -128,58 +158,56 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
     structure : dict
         JSON-serialisable structure description (see :func:`structure_key`).
     derive : callable
-        ``derive() -> SymbolicModel``, called only on a cache miss.
+        ``derive() -> SymbolicModel``, called only on a cache miss (or when the
+        cached module is damaged).
     angular : tuple of bool
         Which coordinates are angles.
+    deps : sequence of str
+        Modules whose code ``derive`` runs, besides :data:`DERIVATION_DEPS`
+        (e.g. ``("uvms.model.builder", "uvms.model.description")``).
 
     Returns
     -------
     CompiledStructure
     """
-    key = structure_key(structure)
+    key = structure_key(structure, deps)
     _DERIVERS.setdefault(key, derive)
     if key in _STRUCTURES:
         return _STRUCTURES[key]
-    folder = cache_dir("models")
-    src = folder / f"uvms_model_{key}.py"
-    meta_path = folder / f"uvms_model_{key}.json"
-    from_cache = src.exists() and meta_path.exists()
+    canonical = _canonical(structure)
+    derived: list[float] = []
     t0 = time.perf_counter()
-    meta = None
-    if from_cache:
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-            # a damaged or foreign file is re-derived rather than trusted
-            from_cache = meta.get("structure") == json.loads(json.dumps(structure))
-        except (OSError, ValueError, AttributeError):
-            from_cache = False
-    if not from_cache:
+
+    def source() -> str:
         from uvms.model import codegen  # SymPy only when deriving
 
         sym = derive()
-        source = codegen.generate_source(sym, key)
-        meta = {
-            "names": [s.name for s in sym.q],
-            "param_names": [s.name for s in sym.params],
-            "structure": structure,
-        }
-        _write_pickle(folder / f"uvms_model_{key}.sym.pickle", sym)
-        _files.write_atomic(src, source)
-        _files.write_atomic(meta_path, json.dumps(meta, indent=1))
-    mod = _files.import_generated(src, f"uvms_model_{key}")
-    kernels = ModelKernels(**{name: getattr(mod, name) for name in ModelKernels._fields})
+        text = codegen.generate_source(sym, key, canonical)
+        write_bytes_atomic(_pickle_path(key), pickle.dumps(sym))
+        derived.append(time.perf_counter() - t0)
+        return text
+
+    mod = load_generated("models", source, key=key, name_prefix="uvms_model",
+                         check=_complete(canonical))
+    meta = mod.META
     st = CompiledStructure(
         key=key, names=tuple(meta["names"]), param_names=tuple(meta["param_names"]),
-        angular=tuple(angular), kernels=kernels,
-        derived_in=0.0 if from_cache else time.perf_counter() - t0, from_cache=from_cache,
+        angular=tuple(angular),
+        kernels=ModelKernels(**{name: getattr(mod, name) for name in ModelKernels._fields}),
+        derived_in=derived[-1] if derived else 0.0, from_cache=not derived, spec=canonical,
     )
     _STRUCTURES[key] = st
     return st
 
 
-def _write_pickle(path: Path, obj: Any) -> None:
-    """Pickle ``obj`` to ``path`` atomically (temporary file + ``os.replace``)."""
-    write_bytes_atomic(path, pickle.dumps(obj))
+def _load_symbolic(data: bytes) -> Any:
+    """Unpickle a :class:`~uvms.model.symbolic.SymbolicModel` (raises if it is anything else)."""
+    from uvms.model.symbolic import SymbolicModel
+
+    sym = pickle.loads(data)
+    if not isinstance(sym, SymbolicModel):
+        raise TypeError(f"not a SymbolicModel: {type(sym).__name__}")
+    return sym
 
 
 class Model:
@@ -195,10 +223,16 @@ class Model:
     params : dataclass
         Frozen, validated parameter dataclass with a ``runtime_values()``
         method returning ``{name: float}`` for every runtime parameter.
+    rebuild : callable, optional
+        ``rebuild(params) -> Model``: the builder's function that makes the
+        model of another structure (used by :meth:`with_params` when a
+        structural field changes).
     """
 
-    def __init__(self, structure: CompiledStructure, params: Any) -> None:
+    def __init__(self, structure: CompiledStructure, params: Any,
+                 rebuild: Callable[[Any], Model] | None = None) -> None:
         self._st = structure
+        self._rebuild = rebuild
         self.params = params
         values = params.runtime_values()
         missing = [k for k in structure.param_names if k not in values]
@@ -266,8 +300,9 @@ class Model:
         """Return a model with changed parameters, sharing the compiled kernels.
 
         Runtime parameters only change :attr:`p`.  A change of structure (e.g.
-        ``energy="literal"`` or ``active=...`` on the 8-DOF parameters) returns
-        the model of the new structure, derived or loaded from the cache.
+        ``energy="literal"``, ``restoring="paper"``, or ``active=...`` on the
+        8-DOF parameters) returns the model of the new structure, derived or
+        loaded from the cache.
 
         Parameters
         ----------
@@ -286,14 +321,14 @@ class Model:
                 if k not in fields:
                     raise ConfigError(k, "unknown parameter", ", ".join(sorted(fields)))
             new = dataclasses.replace(self.params, **changes)
-        if hasattr(new, "structure") and structure_key(new.structure()) != self.key:
+        if hasattr(new, "structure") and _canonical(new.structure()) != self._st.spec:
             # A structural change (switch, active coordinates, a DH length to or
-            # from zero) needs other kernels: derive or load them.
-            from uvms.model.factory import build_model
-
-            desc = new.description() if hasattr(new, "description") else new
-            return build_model(desc, params=new)
-        return Model(self._st, new)
+            # from zero) needs other kernels: the builder derives or loads them.
+            if self._rebuild is None:  # pragma: no cover - a Model built by hand
+                raise ConfigError(", ".join(sorted(changes)), "changes the model structure, "
+                                  "which this model cannot rebuild")
+            return self._rebuild(new)
+        return Model(self._st, new, self._rebuild)
 
     def symbolic(self):
         """Return the symbolic derivation (:class:`~uvms.model.symbolic.SymbolicModel`).
@@ -301,19 +336,18 @@ class Model:
         Returns
         -------
         SymbolicModel
-            Loaded from the cache folder, where the derivation stored it.
+            Loaded from the cache folder, where the derivation stored it; derived
+            again (and stored) if that file is missing or cannot be read (damaged,
+            or pickled by another SymPy version).
         """
-        path = cache_dir("models") / f"uvms_model_{self.key}.sym.pickle"
-        try:
-            with open(path, "rb") as fh:
-                return pickle.load(fh)
-        except (OSError, pickle.UnpicklingError, EOFError):
-            derive = _DERIVERS.get(self.key)
-            if derive is None:  # pragma: no cover - structure built elsewhere
-                raise
-            sym = derive()  # the cache was cleaned: derive again and store it
-            _write_pickle(path, sym)
-            return sym
+        derive = _DERIVERS.get(self.key)
+
+        def make() -> Any:
+            if derive is None:  # pragma: no cover - a structure built by hand
+                raise RuntimeError(f"no derivation registered for model {self.key}")
+            return derive()
+
+        return load_data(_pickle_path(self.key), make, dump=pickle.dumps, load=_load_symbolic)
 
     def __repr__(self) -> str:
         return f"Model(n={self.n}, names={self.names}, key={self.key!r})"

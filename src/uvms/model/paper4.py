@@ -13,11 +13,13 @@ import math
 from typing import Any
 
 from uvms.errors import ConfigError
+from uvms.model.description import ENERGY_CHOICES, RESTORING_CHOICES
 from uvms.model.model import Model, get_structure
 from uvms.validation import check_nonnegative, check_positive, check_vector
 
-ENERGY_CHOICES = ("exact", "literal")
-RESTORING_CHOICES = ("full", "paper")
+#: Modules whose code the 4-DOF derivation runs (beyond
+#: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
+PAPER4_DEPS = ("uvms.model.paper4",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +52,11 @@ class Paper4DOFParams:
     I_v : float or None
         Vehicle pitch inertia [kg m²]; ``None`` means Eq. 3,
         ``(8/15) π ρ l_v⁵``.
+    energy : {"exact", "literal"}
+        Rotational energy of the link (structural): exact, with its absolute
+        rate ``θ̇ + φ̇`` (ours), or Eq. 2 as printed, ``½ I2 φ̇²``.
+    restoring : {"full", "paper"}
+        ``h = ∂u/∂q`` (ours) or only h3 and h8 as in Eq. 15 (structural).
     """
 
     m_v: float = 100.0
@@ -62,8 +69,16 @@ class Paper4DOFParams:
     rho: float = 1000.0
     g: float = 9.81
     I_v: float | None = None
+    energy: str = "exact"
+    restoring: str = "full"
 
     def __post_init__(self) -> None:
+        if self.energy not in ENERGY_CHOICES:
+            raise ConfigError("energy", f"unknown choice {self.energy!r}",
+                              ", ".join(ENERGY_CHOICES))
+        if self.restoring not in RESTORING_CHOICES:
+            raise ConfigError("restoring", f"unknown choice {self.restoring!r}",
+                              ", ".join(RESTORING_CHOICES))
         set_ = object.__setattr__
         set_(self, "m_v", check_positive("m_v", self.m_v, "kg"))
         set_(self, "m_l", check_positive("m_l", self.m_l, "kg"))
@@ -86,6 +101,16 @@ class Paper4DOFParams:
         if self.I_v is not None:
             return self.I_v
         return 8.0 / 15.0 * math.pi * self.rho * self.l_v**5
+
+    def structure(self) -> dict[str, Any]:
+        """Structure description that keys the cache (the switches; no values).
+
+        Returns
+        -------
+        dict
+        """
+        return {"model": "paper-4dof", "energy": self.energy, "restoring": self.restoring,
+                "params": list(PARAM_ORDER)}
 
     def runtime_values(self) -> dict[str, float]:
         """Entries of the runtime parameter vector ``p`` by name.
@@ -158,18 +183,18 @@ def derive_paper_4dof(energy: str = "exact", restoring: str = "full"):
                     extra={"energy": energy, "restoring": restoring})
 
 
-def paper_4dof(*, energy: str = "exact", restoring: str = "full",
+def paper_4dof(*, energy: str | None = None, restoring: str | None = None,
                params: Paper4DOFParams | None = None, **overrides: Any) -> Model:
     """The paper's 4-DOF case study with Table 3 values (READING.md §2).
 
     Parameters
     ----------
-    energy : {"exact", "literal"}
+    energy : {"exact", "literal"}, optional
         Rotational energy of the link: exact (default, ours) or Eq. 2 as
-        printed (the paper's).
-    restoring : {"full", "paper"}
+        printed (the paper's); default that of ``params``.
+    restoring : {"full", "paper"}, optional
         ``h = ∂u/∂q`` in full (default, ours) or truncated to h3 and h8 as in
-        Eq. 15 (the paper's).
+        Eq. 15 (the paper's); default that of ``params``.
     params : Paper4DOFParams, optional
         Complete parameter set; keyword overrides are applied on top of it.
     **overrides
@@ -180,19 +205,22 @@ def paper_4dof(*, energy: str = "exact", restoring: str = "full",
     Model
         ``n = 4``, ``names = ("x", "z", "pitch", "joint")``.
     """
-    if energy not in ENERGY_CHOICES:
-        raise ConfigError("energy", f"unknown choice {energy!r}", ", ".join(ENERGY_CHOICES))
-    if restoring not in RESTORING_CHOICES:
-        raise ConfigError("restoring", f"unknown choice {restoring!r}",
-                          ", ".join(RESTORING_CHOICES))
     base = params if params is not None else Paper4DOFParams()
     fields = {f.name for f in dataclasses.fields(Paper4DOFParams)}
     for k in overrides:
         if k not in fields:
             raise ConfigError(k, "unknown parameter of paper-4dof", ", ".join(sorted(fields)))
-    prm = dataclasses.replace(base, **overrides)
-    structure = {"model": "paper-4dof", "energy": energy, "restoring": restoring,
-                 "params": list(PARAM_ORDER)}
-    st = get_structure(structure, lambda: derive_paper_4dof(energy, restoring),
-                       angular=(False, False, True, True))
-    return Model(st, prm)
+    changes = dict(overrides)
+    if energy is not None:
+        changes["energy"] = energy
+    if restoring is not None:
+        changes["restoring"] = restoring
+    prm = dataclasses.replace(base, **changes) if changes else base
+    return _model(prm)
+
+
+def _model(prm: Paper4DOFParams) -> Model:
+    """The model of a parameter set (also ``Model.with_params`` on a structural change)."""
+    st = get_structure(prm.structure(), lambda: derive_paper_4dof(prm.energy, prm.restoring),
+                       angular=(False, False, True, True), deps=PAPER4_DEPS)
+    return Model(st, prm, rebuild=_model)

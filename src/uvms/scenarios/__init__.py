@@ -24,16 +24,17 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from uvms.control import REGISTRY
 from uvms.errors import ConfigError, FileFormatError
-from uvms.scenarios.schema import resolve
+from uvms.scenarios.schema import Setup, resolve
 
-__all__ = ["Scenario", "load", "available", "parse_overrides", "apply_overrides"]
+__all__ = ["Scenario", "Setup", "load", "available", "parse_overrides", "apply_overrides"]
 
 _RAW_CACHE: dict[tuple[str, float], dict] = {}
 
 
 class Scenario:
-    """A resolved, validated scenario.
+    """A resolved, validated scenario and the setup it describes.
 
     Parameters
     ----------
@@ -41,11 +42,25 @@ class Scenario:
         The resolved dict (see :func:`uvms.scenarios.schema.resolve`).
     source : str
         Where it came from (shipped name, path or ``"<dict>"``).
+    setup : Setup, optional
+        The model and parts built from ``data`` (built from it when not given).
     """
 
-    def __init__(self, data: dict, source: str = "<dict>") -> None:
+    def __init__(self, data: dict, source: str = "<dict>", setup: Setup | None = None) -> None:
         self._data = data
         self.source = source
+        self._setup = setup
+
+    @property
+    def setup(self) -> Setup:
+        """The plant model and the parts, built once (what :func:`uvms.runner.run` runs)."""
+        if self._setup is None:
+            self._setup = resolve(copy.deepcopy(self._data))[1]
+        return self._setup
+
+    def __getstate__(self) -> dict:
+        # Compiled kernels do not pickle: a copy sent to another process rebuilds its setup.
+        return {"_data": self._data, "source": self.source, "_setup": None}
 
     @property
     def name(self) -> str:
@@ -157,8 +172,6 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
     dict
         ``raw``.
     """
-    from uvms.control import REGISTRY
-
     new_type = overrides.get("controller.type")
     ctrl = raw.get("controller")
     if new_type is not None and isinstance(ctrl, dict) and new_type in REGISTRY \
@@ -193,8 +206,8 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     ----------
     scenario : str, path, dict or Scenario
         A shipped name (see :func:`available`), a path to a TOML file, a dict
-        with the scenario's tables, or a :class:`Scenario` (re-validated with
-        the overrides).
+        with the scenario's tables, or a :class:`Scenario` (returned as it is
+        without overrides, re-validated with them).
     overrides : mapping or sequence of "key=value", optional
         Values replacing those of the scenario (see :func:`parse_overrides`).
 
@@ -203,6 +216,8 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     Scenario
     """
     if isinstance(scenario, Scenario):
+        if not overrides:
+            return scenario  # already validated and built
         raw, source = scenario.to_dict(), scenario.source
     elif isinstance(scenario, Mapping):
         raw, source = copy.deepcopy(dict(scenario)), "<dict>"
@@ -226,4 +241,5 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     if isinstance(raw.get("versions"), Mapping):
         raw.pop("versions")
     apply_overrides(raw, parse_overrides(overrides))
-    return Scenario(resolve(raw), source)
+    data, setup = resolve(raw)
+    return Scenario(data, source, setup)

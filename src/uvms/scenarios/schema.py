@@ -1,9 +1,25 @@
-"""Validation and defaults of scenario tables (the keys listed in docs/simulation.md).
+"""Validation and defaults of scenario tables, and the setup they describe.
 
 :func:`resolve` takes the raw nested dict (a TOML file with overrides applied),
 checks every key and value, fills the defaults and returns the resolved dict
-that :func:`uvms.run` consumes and ``Scenario.to_dict()`` returns.  Errors are
+(what ``Scenario.to_dict()`` returns) together with the :class:`Setup` it
+describes: the plant model built through :data:`uvms.model.MODELS` and one part
+of each kind built through its registry, ready to simulate.  Errors are
 :class:`uvms.errors.ConfigError` naming the dotted key.
+
+Which table holds which kind of part, and the registry that knows its types:
+
+=============== =========== ==============================================
+table           kind        registry
+=============== =========== ==============================================
+``[plant]``     plant       :data:`uvms.model.MODELS`
+``[reference]`` reference   :data:`uvms.sim.REFERENCES`
+``[controller]`` controller :data:`uvms.control.REGISTRY`
+``[controller.tuner]`` tuner :data:`uvms.control.TUNERS`
+``[noise]``     sensor      :data:`uvms.sim.SENSORS`
+``[actuator]``  actuator    :data:`uvms.sim.ACTUATORS`
+``[disturbance]`` environment :data:`uvms.sim.ENVIRONMENTS`
+=============== =========== ==============================================
 """
 
 from __future__ import annotations
@@ -12,37 +28,58 @@ import copy
 import dataclasses
 from typing import Any
 
-from uvms.control import REGISTRY, TUNERS, build_controller
+from uvms.control import REGISTRY, TUNERS, build_controller, build_tuner, tuner_type
+from uvms.control.base import per_dof
 from uvms.errors import ConfigError
-from uvms.sim.expr import compile_expression
+from uvms.model import model_entry
+from uvms.parts import Registry
+from uvms.sim import (ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant,
+                      SimOptions)
+from uvms.sim.simulator import INTEGRATORS
 from uvms.validation import check_range
 
-#: Plant models a scenario may name: plant.model -> (number of coordinates, names).
-MODELS: dict[str, tuple[int, tuple[str, ...]]] = {
-    "paper-4dof": (4, ("x", "z", "pitch", "joint")),
-    "paper-8dof": (8, ("x", "y", "z", "yaw", "pitch", "roll", "q1", "q2")),
-}
-
 TOP_KEYS = ("name", "description", "duration", "seed", "plant", "reference", "controller",
-            "disturbance", "noise", "sim", "metrics")
-REFERENCE_TYPES = ("paper", "components")
-REFERENCE_COMPONENTS = {"offset": 0.0, "amplitude": 0.0, "omega": 0.0, "phase": 0.0,
-                        "rise": 0.0, "rise_time": 0.0}
-DISTURBANCE_TYPES = ("none", "sine")
-NOISE_TYPES = ("none", "gaussian")
-INTEGRATORS = ("rk4", "adaptive")
+            "disturbance", "noise", "actuator", "sim", "metrics")
+
+#: Tables holding one part each: table -> (registry, default type).
+PART_TABLES: dict[str, tuple[Registry, str]] = {
+    "reference": (REFERENCES, "paper"),
+    "disturbance": (ENVIRONMENTS, "none"),
+    "noise": (SENSORS, "none"),
+    "actuator": (ACTUATORS, "ideal"),
+}
 
 DEFAULTS: dict[str, Any] = {
     "description": "",
     "duration": 10.0,
     "seed": 0,
-    "reference": {"type": "paper"},
-    "disturbance": {"type": "none"},
-    "noise": {"type": "none"},
     "sim": {"substeps": 4, "record_every": 1, "integrator": "rk4", "rtol": 1e-10,
             "atol": 1e-12, "divergence_bound": 1000.0},
     "metrics": {"transient": 5.0, "settling_band": 0.02},
 }
+
+
+@dataclasses.dataclass(frozen=True)
+class Setup:
+    """Everything a run needs, built once from a resolved scenario.
+
+    Parameters
+    ----------
+    system : ClosedLoop
+        The composed parts.
+    duration : float
+        Simulated time [s].
+    q0, qd0 : tuple of float
+        Initial state.
+    options : SimOptions
+        Integration, recording and metrics settings.
+    """
+
+    system: ClosedLoop
+    duration: float
+    q0: tuple[float, ...]
+    qd0: tuple[float, ...]
+    options: SimOptions
 
 
 def _table(raw: dict, key: str) -> dict:
@@ -73,100 +110,28 @@ def _int(field: str, value: Any, low: int, high: int | None = None) -> int:
     return int(value)
 
 
-def _plant_fields(model: str) -> tuple[Any, list[str], tuple[str, ...]]:
-    """Parameter dataclass of a known model, its field names and its structural keys."""
-    if model == "paper-4dof":
-        from uvms.model import Paper4DOFParams
-
-        return (Paper4DOFParams, [f.name for f in dataclasses.fields(Paper4DOFParams)],
-                ("energy", "restoring"))
-    from uvms.model import Paper8DOFParams
-
-    return Paper8DOFParams, [f.name for f in dataclasses.fields(Paper8DOFParams)], ()
-
-
-def _plant(raw: dict) -> dict:
+def _plant(raw: dict) -> tuple[dict, Any]:
     plant = copy.deepcopy(_table(raw, "plant"))
-    model = plant.get("model", "paper-4dof")
-    _choice("plant.model", model, tuple(MODELS))
-    plant["model"] = model
-    n = MODELS[model][0]
-    params_cls, fields, structural = _plant_fields(model)
-    _keys(plant, ["model", "q0", "qd0", "schedule", *fields, *structural], "plant")
-    choices = {"energy": ("exact", "literal"), "restoring": ("full", "paper")}
-    for key in structural:
-        if key in plant:
-            _choice(f"plant.{key}", plant[key], choices[key])
-    for key in ("q0", "qd0"):
-        if key in plant:
-            from uvms.control.base import per_dof
-
-            plant[key] = list(per_dof(f"plant.{key}", plant[key], n))
-        else:
-            plant[key] = [0.0] * n
+    entry = model_entry(plant.get("model", "paper-4dof"))
+    plant["model"] = entry.name
+    _keys(plant, ["model", "q0", "qd0", "schedule", *entry.parameter_keys], "plant")
     sched = plant.get("schedule", {})
     if not isinstance(sched, dict):
         raise ConfigError("plant.schedule", "must be a table of parameter = \"expression in t\"")
-    for name, text in sched.items():
-        compile_expression(text, f"plant.schedule.{name}")
+    model = entry.build(plant)
+    for key in ("q0", "qd0"):
+        plant[key] = list(per_dof(f"plant.{key}", plant[key], model.n)) if key in plant \
+            else [0.0] * model.n
     plant["schedule"] = dict(sched)
-    kw = {k: v for k, v in plant.items() if k in fields}
-    try:
-        params_cls(**kw)
-    except ConfigError as exc:
-        raise ConfigError(f"plant.{exc.field}", exc.problem, exc.allowed) from None
-    except TypeError as exc:  # e.g. a list where a number is expected
-        raise ConfigError("plant", str(exc)) from None
-    return plant
+    return plant, Plant(model=model, schedules=plant["schedule"])
 
 
-def _reference(raw: dict, n: int) -> dict:
-    ref = {**DEFAULTS["reference"], **_table(raw, "reference")}
-    kind = _choice("reference.type", ref["type"], REFERENCE_TYPES)
-    if kind == "paper":
-        _keys(ref, ("type",), "reference")
-        return ref
-    _keys(ref, ("type", *REFERENCE_COMPONENTS), "reference")
-    from uvms.control.base import per_dof
-
-    out: dict[str, Any] = {"type": kind}
-    for key, default in REFERENCE_COMPONENTS.items():
-        out[key] = list(per_dof(f"reference.{key}", ref.get(key, default), n))
-    return out
-
-
-def _disturbance(raw: dict, n: int) -> dict:
-    d = {**DEFAULTS["disturbance"], **_table(raw, "disturbance")}
-    kind = _choice("disturbance.type", d["type"], DISTURBANCE_TYPES)
-    if kind == "none":
-        _keys(d, ("type",), "disturbance")
-        return {"type": "none"}
-    _keys(d, ("type", "amplitude", "frequency", "phase"), "disturbance")
-    from uvms.control.base import per_dof
-
-    out = {"type": kind}
-    for key, default in (("amplitude", 1.0), ("frequency", 4.0), ("phase", 0.0)):
-        vals = per_dof(f"disturbance.{key}", d.get(key, default), n,
-                       nonnegative=key == "frequency")
-        out[key] = vals[0] if len(set(vals)) == 1 and not isinstance(d.get(key), list) \
-            else list(vals)
-    return out
-
-
-def _noise(raw: dict, n: int) -> dict:
-    d = {**DEFAULTS["noise"], **_table(raw, "noise")}
-    kind = _choice("noise.type", d["type"], NOISE_TYPES)
-    if kind == "none":
-        _keys(d, ("type",), "noise")
-        return {"type": "none"}
-    _keys(d, ("type", "q_std", "qd_std"), "noise")
-    from uvms.control.base import per_dof
-
-    out = {"type": kind}
-    for key in ("q_std", "qd_std"):
-        vals = per_dof(f"noise.{key}", d.get(key, 0.0), n, nonnegative=True)
-        out[key] = list(vals) if isinstance(d.get(key), list) else vals[0]
-    return out
+def _part_table(raw: dict, table: str, n: int) -> tuple[dict, Any]:
+    registry, default = PART_TABLES[table]
+    cfg = {"type": default, **_table(raw, table)}
+    cls = registry.get(cfg["type"], f"{table}.type")
+    resolved = cls.resolve(cfg, n, table)
+    return resolved, cls.from_config(resolved, n, table)
 
 
 def _sim(raw: dict) -> dict:
@@ -182,40 +147,31 @@ def _sim(raw: dict) -> dict:
     return d
 
 
-def _metrics(raw: dict, n: int, duration: float) -> dict:
+def _metrics(raw: dict, n: int) -> dict:
     d = {**DEFAULTS["metrics"], **_table(raw, "metrics")}
     _keys(d, tuple(DEFAULTS["metrics"]), "metrics")
     # A transient beyond the duration is allowed: the after-transient metrics are then None.
     d["transient"] = check_range("metrics.transient", d["transient"], 0.0, None, unit="s")
-    from uvms.control.base import per_dof
-
     band = per_dof("metrics.settling_band", d["settling_band"], n, positive=True)
     d["settling_band"] = list(band) if isinstance(d["settling_band"], list) else band[0]
     return d
 
 
-def _controller(raw: dict, n: int) -> dict:
+def _controller(raw: dict, n: int) -> tuple[dict, Any, Any]:
     c = copy.deepcopy(_table(raw, "controller"))
-    kind = c.get("type")
-    if kind not in REGISTRY:
-        raise ConfigError("controller.type", f"unknown controller {kind!r}",
-                          ", ".join(sorted(REGISTRY)))
-    cls = REGISTRY[kind]
-    resolved = {"type": kind, **cls.defaults, **{k: v for k, v in c.items() if k != "tuner"}}
-    tuner = c.get("tuner")
-    if tuner is not None:
-        if not isinstance(tuner, dict):
-            raise ConfigError("controller.tuner", "must be a table", "[controller.tuner]")
-        ttype = tuner.get("type", "none")
-        if ttype != "none" and ttype in TUNERS:
-            tuner = {**TUNERS[ttype].defaults, **tuner}
-        resolved["tuner"] = tuner
-    build_controller(resolved, n)  # validates every value, names the key
-    return resolved
+    cls = REGISTRY.get(c.get("type"), "controller.type")
+    resolved = cls.resolve(c, n, "controller")
+    controller = build_controller(resolved, n)
+    if "tuner" in c:
+        ttype = tuner_type(c)
+        resolved["tuner"] = c["tuner"] if ttype == "none" else TUNERS[ttype].resolve(
+            c["tuner"], n, "controller.tuner", controller=controller)
+    tuner = build_tuner(resolved, controller, n)
+    return resolved, controller, tuner
 
 
-def resolve(raw: dict) -> dict:
-    """Validate a raw scenario dict and return it with every default filled in.
+def resolve(raw: dict) -> tuple[dict, Setup]:
+    """Validate a raw scenario dict; return it with every default filled in, and its setup.
 
     Parameters
     ----------
@@ -225,7 +181,9 @@ def resolve(raw: dict) -> dict:
     Returns
     -------
     dict
-        The resolved scenario.
+        The resolved scenario (TOML-serialisable).
+    Setup
+        The model and parts it describes.
     """
     if not isinstance(raw, dict):
         raise ConfigError("scenario", f"must be a table, got {type(raw).__name__}")
@@ -242,16 +200,29 @@ def resolve(raw: dict) -> dict:
     out["duration"] = check_range("duration", raw.get("duration", DEFAULTS["duration"]), 0.0,
                                   1e6, low_open=True, unit="s")
     out["seed"] = _int("seed", raw.get("seed", DEFAULTS["seed"]), 0, 2**63 - 1)
-    out["plant"] = _plant(raw)
-    n = MODELS[out["plant"]["model"]][0]
-    out["reference"] = _reference(raw, n)
-    out["controller"] = _controller(raw, n)
-    out["disturbance"] = _disturbance(raw, n)
-    out["noise"] = _noise(raw, n)
+    out["plant"], plant = _plant(raw)
+    n = plant.n
+    out["reference"], reference = _part_table(raw, "reference", n)
+    out["controller"], controller, tuner = _controller(raw, n)
+    out["disturbance"], environment = _part_table(raw, "disturbance", n)
+    out["noise"], sensor = _part_table(raw, "noise", n)
+    out["actuator"], actuator = _part_table(raw, "actuator", n)
     out["sim"] = _sim(raw)
-    out["metrics"] = _metrics(raw, n, out["duration"])
+    out["metrics"] = _metrics(raw, n)
     L = float(out["controller"]["L"])
     if out["duration"] < L:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)",
                           f"[{L:g}, 1e6] s")
-    return out
+    system = ClosedLoop(plant=plant, controller=controller, reference=reference, tuner=tuner,
+                        sensor=sensor, actuator=actuator, environment=environment)
+    simcfg, met = out["sim"], out["metrics"]
+    band = met["settling_band"]
+    options = SimOptions(substeps=simcfg["substeps"], record_every=simcfg["record_every"],
+                         integrator=simcfg["integrator"], rtol=simcfg["rtol"],
+                         atol=simcfg["atol"], divergence_bound=simcfg["divergence_bound"],
+                         transient=met["transient"],
+                         settling_band=tuple(band) if isinstance(band, list) else band,
+                         seed=out["seed"])
+    setup = Setup(system=system, duration=out["duration"], q0=tuple(out["plant"]["q0"]),
+                  qd0=tuple(out["plant"]["qd0"]), options=options)
+    return out, setup

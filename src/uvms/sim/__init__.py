@@ -1,11 +1,26 @@
-"""Sampled-data simulation: the closed loop, :class:`Result` and :func:`run`.
+"""Sampled-data simulation of a closed loop composed of parts.
 
-- :func:`run` — a scenario (name, path or dict, with overrides) end to end;
-- :func:`simulate` — the loop for any plant and controller objects;
-- :class:`Result` — arrays, metrics and the divergence status of a run.
+- :class:`ClosedLoop` — one part of each kind (plant, reference, sensor, tuner,
+  controller, actuator, environment);
+- :func:`simulate` — run it for a duration with :class:`SimOptions`;
+- :class:`Result` — arrays, metrics and the divergence status of a run;
+- the registries of the part kinds this package defines: :data:`REFERENCES`,
+  :data:`SENSORS`, :data:`ACTUATORS`, :data:`ENVIRONMENTS` (controllers and
+  tuners are in :mod:`uvms.control`).
+
+A scenario is run by :func:`uvms.run` (:mod:`uvms.runner`).
 """
 
-from uvms.sim.run import run
-from uvms.sim.simulator import Result, nominal_parameters, simulate
+from uvms.sim.actuators import ACTUATORS, IdealActuator
+from uvms.sim.actuator_lag import FirstOrderLag
+from uvms.sim.environment import ENVIRONMENTS, NoEnvironment, SineDisturbance
+from uvms.sim.plant import Plant
+from uvms.sim.references import (REFERENCES, ComponentsReference, PaperReference,
+                                 RowsReference, reference_rows)
+from uvms.sim.sensors import SENSORS, ExactSensor, GaussianNoise
+from uvms.sim.simulator import ClosedLoop, Result, SimOptions, simulate
 
-__all__ = ["Result", "run", "simulate", "nominal_parameters"]
+__all__ = ["ACTUATORS", "ENVIRONMENTS", "REFERENCES", "SENSORS", "ClosedLoop",
+           "ComponentsReference", "ExactSensor", "FirstOrderLag", "GaussianNoise",
+           "IdealActuator", "NoEnvironment", "PaperReference", "Plant", "Result",
+           "RowsReference", "SimOptions", "SineDisturbance", "reference_rows", "simulate"]

@@ -1,19 +1,15 @@
-"""The sampled-data closed loop: plant, zero-order hold, controller at period ``L``.
+"""The simulator: a composed closed loop run over time, and its :class:`Result`.
 
-Timeline of one run (``N = round(duration / L)`` control periods)::
+A :class:`ClosedLoop` names one part of each kind (:mod:`uvms.parts`); the
+simulator owns time: it fixes the control period ``L`` from the controller,
+the number of periods ``N = round(duration / L)``, the RK4 sub-steps and the
+recording rate (:class:`SimOptions`), packs every part for the run, binds the
+parts' compiled functions to the loop (:mod:`uvms.sim.compose`) and runs it
+(:mod:`uvms.sim.loop`, whose docstring gives the timeline of one period).
 
-    for k = 0 .. N:
-        t_k = k L
-        measure (q, q̇) at t_k  (exact, or + Gaussian noise drawn from the seed)
-        reference q_d, q̇_d, q̈_d at t_k
-        [tuner: gain = k_fuzz(s, ṡ)]         controller: τ_k = step(...)
-        record every `record_every` samples
-        integrate the plant over [t_k, t_k + L] with τ_k held:
-            RK4 with `substeps` steps (default), or solve_ivp (verification)
-            parameter schedules and Q_d(t) evaluated at every RK4 stage
-
-The RK4 path runs in one compiled function per combination of plant, controller
-and tuner (:mod:`uvms.sim.codegen`); it allocates only once per call.
+With ``integrator = "adaptive"`` the controller side runs in the same compiled
+loop one sample at a time and the plant is integrated over each held period by
+``scipy.integrate.solve_ivp`` (DOP853), for verification.
 """
 
 from __future__ import annotations
@@ -25,15 +21,21 @@ from typing import Any
 
 import numpy as np
 
-from uvms.analysis.metrics import compute_metrics, flatten
 from uvms.control.base import Controller
 from uvms.errors import ConfigError
-from uvms.sim.codegen import loop_module
-from uvms.sim.expr import STACK, compile_expression, pack_schedules
+from uvms.metrics import compute_metrics, flatten
+from uvms.parts import BuildContext, Part
+from uvms.sim.actuators import IdealActuator
+from uvms.sim.compose import bind, no_features, no_kernel
+from uvms.sim.environment import NoEnvironment, SineDisturbance
+from uvms.sim.plant import Plant
+from uvms.sim.references import PaperReference, RowsReference
+from uvms.sim.sensors import ExactSensor
+from uvms.validation import check_range
 
-#: Names of plant parameters that the "rigid" nominal model zeroes (hydrodynamic terms).
-HYDRO_PREFIXES = ("E", "F", "A")
-HYDRO_NAMES = ("rho", "c_d", "cd_d", "cd_l", "d_t", "d1", "d2")
+__all__ = ["ClosedLoop", "Result", "SimOptions", "simulate"]
+
+INTEGRATORS = ("rk4", "adaptive")
 
 
 @dataclasses.dataclass
@@ -47,11 +49,11 @@ class Result:
     t : ndarray (K,)
         Recorded sample times [s].
     q, qd, q_ref, qd_ref, tau : ndarray (K, n)
-        True state, reference and the torque held from each sample to the next.
+        True state, reference and the commanded torque held from each sample to the next.
     k_fuzz : ndarray (K, n)
-        Fuzzy gains (NaN without a fuzzy tuner).
+        Tuner gains (NaN without a tuner).
     metrics : dict
-        See :func:`uvms.analysis.metrics.compute_metrics`.
+        See :func:`uvms.metrics.compute_metrics`.
     diverged : bool
         Whether the run stopped early on a non-finite or runaway state.
     diverged_at : float or None
@@ -85,182 +87,248 @@ class Result:
         return self.q_ref - self.q
 
     def flat_metrics(self) -> dict[str, float | bool | None]:
-        """Metrics as one flat dict, ``{"rmse_x": ..., "diverged": ...}`` (for sweeps)."""
+        """Metrics as one flat dict, ``{"rmse_x": ..., "diverged": ...}`` (for sweeps).
+
+        Returns
+        -------
+        dict
+        """
         return flatten(self.metrics)
 
 
-def nominal_parameters(plant: Any, kind: str) -> np.ndarray:
-    """Parameter vector of the controller's nominal model.
+@dataclasses.dataclass(frozen=True)
+class SimOptions:
+    """How the simulator advances and records a run, and how it scores it.
 
     Parameters
     ----------
-    plant : Model
-        The plant.
-    kind : {"full", "rigid"}
-        ``"full"``: the plant's parameters (without schedules); ``"rigid"``:
-        added mass (``E*`` of the 4-DOF model, ``A*`` of the 8-DOF model), drag
-        (``F*``, ``c_d``, ``cd_*``, ``d_t``, ``d1``, ``d2``) and buoyancy (``rho``)
-        set to zero, keeping the rigid-body inertia (``I_v``, ``I_x``… are
-        runtime parameters evaluated from Eq. 3 before this).
-
-    Returns
-    -------
-    ndarray
-    """
-    p = np.array(plant.p, dtype=np.float64)
-    if kind == "rigid":
-        for i, name in enumerate(plant.param_names):
-            if name in HYDRO_NAMES or (name[:1] in HYDRO_PREFIXES and name[1:].isdigit()):
-                p[i] = 0.0
-    return p
-
-
-def _rows(field: str, value: Any, n: int, width: int) -> np.ndarray:
-    arr = np.ascontiguousarray(value, dtype=np.float64)
-    if arr.shape != (n, width):
-        raise ConfigError(field, f"must have shape ({n}, {width}), got {arr.shape}")
-    return arr
-
-
-def simulate(plant: Any, controller: Controller, *, duration: float, reference: Any,
-             disturbance: Any = None, schedules: dict[str, str] | None = None,
-             q0: Sequence[float] | None = None, qd0: Sequence[float] | None = None,
-             noise_std: tuple[Any, Any] | None = None, seed: int = 0, substeps: int = 4,
-             record_every: int = 1, integrator: str = "rk4", rtol: float = 1e-10,
-             atol: float = 1e-12, bound: float = 1e3, transient: float = 0.0,
-             settling_band: float | Sequence[float] = 0.02,
-             progress: Callable[[int, int], None] | None = None,
-             scenario: dict | None = None) -> Result:
-    """Simulate the sampled-data closed loop of ``plant`` and ``controller``.
-
-    Parameters
-    ----------
-    plant : Model
-        ``kernels``, ``p``, ``n``, ``names``, ``param_names``, ``param_index``
-        (a :class:`uvms.model.Model` or anything shaped like it).
-    controller : Controller
-        Discrete controller (possibly wrapped by a tuner) with period ``L``.
-    duration : float
-        Simulated time [s]; ``N = round(duration / L)`` periods.
-    reference : array (n, 6)
-        Rows ``(c, A, ω, ϕ, B, T)`` of :func:`uvms.sim.helpers.reference`.
-    disturbance : array (n, 3), optional
-        Rows ``(a, f [Hz], ϕ)`` of ``Q_d = a sin(2π f t + ϕ)`` (Eq. 36).
-    schedules : dict, optional
-        Runtime parameter name -> expression in ``t`` (plant only).
-    q0, qd0 : sequence, optional
-        Initial state (zeros).
-    noise_std : (q_std, qd_std), optional
-        Standard deviations of Gaussian measurement noise (per coordinate or scalar).
-    seed : int
-        Seed of the noise.
     substeps : int
-        RK4 steps per control period.
+        RK4 steps per control period (1 … 1000).
     record_every : int
-        Record one control sample in ``record_every``.
+        Record one control sample in ``record_every`` (≥ 1).
     integrator : {"rk4", "adaptive"}
-        ``"adaptive"`` integrates each held period with ``scipy.integrate.solve_ivp``
-        (DOP853) in Python, for verification.
+        ``"adaptive"``: ``solve_ivp`` (DOP853) over each held period, for verification.
     rtol, atol : float
         Tolerances of the adaptive integrator.
-    bound : float
-        ``|q_i| > bound`` counts as divergence.
+    divergence_bound : float
+        ``|q_i| > divergence_bound`` counts as divergence.
     transient : float
         Start of the "after transient" metrics [s].
-    settling_band : float or sequence
-        Band of the settling time.
+    settling_band : float or tuple of float
+        Band of the settling time (fraction of the largest error).
+    seed : int
+        Seed of the run's random draws (sensor noise).
+    """
+
+    substeps: int = 4
+    record_every: int = 1
+    integrator: str = "rk4"
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    divergence_bound: float = 1e3
+    transient: float = 0.0
+    settling_band: float | tuple[float, ...] = 0.02
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("substeps", 1, 1000), ("record_every", 1, None)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ConfigError(f"sim.{name}", f"must be an integer, got {value!r}",
+                                  f"[{low}, {high if high is not None else 'inf'}]")
+            check_range(f"sim.{name}", value, low, high)
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError("sim.integrator", f"unknown integrator {self.integrator!r}",
+                              ", ".join(INTEGRATORS))
+
+
+@dataclasses.dataclass(frozen=True)
+class ClosedLoop:
+    """One part of each kind, composed into a sampled-data closed loop.
+
+    Parameters
+    ----------
+    plant : Plant or Model
+        The plant (a model is wrapped in a :class:`~uvms.sim.plant.Plant` without schedules).
+    controller : Controller
+        The discrete controller; its period ``L`` is the loop's.
+    reference : Part or array (n, 6)
+        Default: the paper's references; an array gives the rows of
+        :func:`uvms.sim.references.reference_eval`.
+    tuner : Part, optional
+        Computes the controller's gains each sample (the controller must be tunable).
+    sensor : Part
+        Default: exact measurement.
+    actuator : Part
+        Default: ideal (applied = commanded torque).
+    environment : Part or array (n, 3)
+        Default: none; an array gives the rows ``(a, f, ϕ)`` of a sine disturbance.
+    """
+
+    plant: Any
+    controller: Controller
+    reference: Any = None
+    tuner: Part | None = None
+    sensor: Part = dataclasses.field(default_factory=ExactSensor)
+    actuator: Part = dataclasses.field(default_factory=IdealActuator)
+    environment: Any = dataclasses.field(default_factory=NoEnvironment)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if not isinstance(self.plant, Plant):
+            set_(self, "plant", Plant(model=self.plant))
+        if self.reference is None:
+            set_(self, "reference", PaperReference())
+        elif not isinstance(self.reference, Part):
+            set_(self, "reference", RowsReference(table=np.asarray(self.reference, float)))
+        if self.environment is None:
+            set_(self, "environment", NoEnvironment())
+        elif not isinstance(self.environment, Part):
+            rows = np.asarray(self.environment, dtype=float)
+            if rows.ndim != 2 or rows.shape[1] != 3:
+                raise ConfigError("disturbance", f"must have shape (n, 3), got {rows.shape}")
+            set_(self, "environment", SineDisturbance(tuple(rows[:, 0]), tuple(rows[:, 1]),
+                                                      tuple(rows[:, 2])))
+        if not isinstance(self.controller, Controller):
+            raise ConfigError("controller", f"must be a Controller, got "
+                              f"{type(self.controller).__name__}")
+        if self.tuner is not None and not self.controller.tunable:
+            raise ConfigError("controller.tuner", f"controller {self.controller.type_name!r} "
+                              "has no gains to tune")
+        for kind in ("reference", "sensor", "actuator", "environment"):
+            part = getattr(self, kind)
+            if getattr(part, "kind", None) != kind:
+                raise ConfigError(kind, f"{type(part).__name__} is not a {kind} part")
+        if self.tuner is not None and getattr(self.tuner, "kind", None) != "tuner":
+            raise ConfigError("controller.tuner", f"{type(self.tuner).__name__} is not a tuner")
+
+    @property
+    def n(self) -> int:
+        """Number of generalized coordinates."""
+        return self.plant.n
+
+    def functions(self) -> dict[str, Callable[..., Any]]:
+        """Every stage of the loop bound to this combination's compiled functions.
+
+        Returns
+        -------
+        dict of str to numba dispatcher
+        """
+        fns: dict[str, Callable[..., Any]] = {"tuner_features": no_features,
+                                              "tuner_kernel": no_kernel}
+        for part in (self.plant, self.reference, self.sensor, self.tuner, self.controller,
+                     self.actuator, self.environment):
+            if part is not None:
+                fns.update(part.functions())
+        return fns
+
+    def flags(self) -> dict[str, Any]:
+        """The loop's compile-time flags for this combination.
+
+        Returns
+        -------
+        dict
+        """
+        return {"NEEDS_MODEL": bool(self.controller.needs_model),
+                "HAS_TUNER": self.tuner is not None,
+                "TUNER_FEATURES": int(getattr(self.tuner, "features", 1)),
+                "TUNER_SHARED": self.tuner is None or not self.tuner.kernel_state}
+
+    def compiled(self) -> Any:
+        """The bound loop module (compiled on its first call, then cached on disk).
+
+        Returns
+        -------
+        module
+        """
+        return bind(self.functions(), self.flags())
+
+
+def _state(part: Part, ctx: BuildContext) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    return part.pack(ctx), part.initial_state(ctx)
+
+
+def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None = None,
+             qd0: Sequence[float] | None = None, options: SimOptions | None = None,
+             progress: Callable[[int, int], None] | None = None,
+             scenario: dict | None = None) -> Result:
+    """Simulate a closed loop for ``duration`` seconds.
+
+    Parameters
+    ----------
+    system : ClosedLoop
+        The composed parts.
+    duration : float
+        Simulated time [s]; ``N = round(duration / L)`` control periods.
+    q0, qd0 : sequence, optional
+        Initial state (zeros).
+    options : SimOptions, optional
+        Integration, recording and metrics settings (defaults of :class:`SimOptions`).
     progress : callable, optional
-        ``progress(done, total)`` called after each chunk of control samples.
+        ``progress(done, total)`` in control samples, called about 100 times.
     scenario : dict, optional
         Stored in the result.
 
     Returns
     -------
     Result
+        Divergence is a result (``diverged``), never an exception.
     """
-    n = plant.n
-    L = float(controller.L)
+    opt = options or SimOptions()
+    n = system.n
+    L = float(system.controller.L)
     nsteps = int(round(duration / L))
     if nsteps < 1:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)")
-    ref = _rows("reference", reference, n, 6)
-    dist = np.zeros((n, 3)) if disturbance is None else _rows("disturbance", disturbance, n, 3)
-    items = []
-    for name, text in (schedules or {}).items():
-        ops, consts = compile_expression(text, f"plant.schedule.{name}")
-        items.append((plant.param_index(name), ops, consts))
-    sidx, sb, sops, sconst = pack_schedules(items)
-
+    ctx = BuildContext(n=n, names=tuple(system.plant.names), L=L, nsteps=nsteps,
+                       seed=int(opt.seed))
     q = np.zeros(n) if q0 is None else np.array(q0, dtype=np.float64)
     qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=np.float64)
-    p_work = np.array(plant.p, dtype=np.float64)
-    p_nom = nominal_parameters(plant, controller.nominal)
-
-    cp = controller.pack(n)
-    cs = np.zeros(controller.state_size(n))
-    tuner = controller.tuner_parts()
-    if tuner is not None:
-        tp = tuner.tuner_pack(n)
-        ts = np.zeros(tuner.tuner_state_size(n))
-        fis = tuner.compiled_fis()
-        if hasattr(fis, "reset"):
-            fis.reset()  # the kernel's no-fire "hold" state must not leak between runs
-        fis_fn, fis_data = fis.fn, fis.data
+    if q.shape != (n,) or qd.shape != (n,):
+        raise ConfigError("plant.q0", f"initial state must have {n} entries")
+    plant = _state(system.plant, ctx)
+    p_nom = system.plant.nominal_parameters(system.controller.nominal)
+    controller = _state(system.controller, ctx)
+    if system.tuner is not None:
+        tp, ts = _state(system.tuner, ctx)
+        tuner = (tp, ts, system.tuner.kernel_data(ctx))
     else:
-        tp, ts, fis_fn, fis_data = (np.zeros(1),), np.zeros(1), None, (np.zeros(1),)
-    if noise_std is not None and (np.any(np.asarray(noise_std[0]) > 0)
-                                  or np.any(np.asarray(noise_std[1]) > 0)):
-        rng = np.random.default_rng(seed)
-        std = np.concatenate([np.broadcast_to(np.asarray(noise_std[0], float), (n,)),
-                              np.broadcast_to(np.asarray(noise_std[1], float), (n,))])
-        noise = rng.standard_normal((nsteps + 1, 2 * n)) * std
-    else:
-        noise = np.zeros((0, 2 * n))
-
-    K = nsteps // record_every + 1
-    rec = {k: np.full((K, n), np.nan) for k in ("q", "qd", "qr", "qdr", "tau", "kf")}
-    rec_t = np.full(K, np.nan)
+        tuner = ((np.zeros(1),), np.zeros(1), (np.zeros(1),) * n)
+    parts = dict(reference=_state(system.reference, ctx), sensor=_state(system.sensor, ctx),
+                 actuator=_state(system.actuator, ctx),
+                 environment=_state(system.environment, ctx))
+    K = nsteps // opt.record_every + 1
+    rec = tuple(np.full((K, n), np.nan) if i else np.full(K, np.nan) for i in range(7))
     tau = np.zeros(n)
     gain = np.ones(n)
     kf = np.full(n, np.nan)
     status = np.zeros(3)
-    kern = plant.kernels
-    fns = {"_fd": kern.forward_dynamics, "_ctrl": controller.step_function(),
-           "_mass": None, "_cor": None, "_drag": None, "_rest": None, "_tin": None,
-           "_fis": None}
-    if controller.needs_model:
-        fns.update(_mass=kern.mass_matrix, _cor=kern.coriolis, _drag=kern.drag,
-                   _rest=kern.restoring)
-    if tuner is not None:
-        fns.update(_tin=tuner.inputs_function(), _fis=fis_fn)
-    mod = loop_module(fns, controller.needs_model, tuner is not None)
-    args_tail = (p_work, p_nom, sidx, sb, sops, sconst, ref, dist, cp, cs, tp, ts, fis_data,
-                 noise, rec_t, rec["q"], rec["qd"], rec["qr"], rec["qdr"], rec["tau"],
-                 rec["kf"])
+    x = (q, qd, tau, gain, kf)
+    mod = system.compiled()
+    bound = float(opt.divergence_bound)
+
+    def chunk(k0: int, k1: int, last: int, substeps: int) -> int:
+        clock = (last, L, substeps, int(opt.record_every), bound)
+        return int(mod.run_chunk(k0, k1, clock, x, plant, p_nom, parts["reference"],
+                                 parts["sensor"], tuner, controller, parts["actuator"],
+                                 parts["environment"], rec, status))
 
     # An empty call resolves the argument types and loads the compiled code (from
     # Numba's cache in a fresh process) before the clock starts: `elapsed` is the loop.
-    mod.sim_chunk(0, 0, nsteps, L, int(substeps), int(record_every), float(bound), q, qd, tau,
-                  gain, kf, status, *args_tail)
+    chunk(0, 0, nsteps, int(opt.substeps))
     t0 = time.perf_counter()
     code = 0
-    if integrator == "rk4":
-        chunk = nsteps + 1 if progress is None else max(1, (nsteps + 1) // 100)
+    if opt.integrator == "rk4":
+        step = nsteps + 1 if progress is None else max(1, (nsteps + 1) // 100)
         k = 0
         while k <= nsteps and code == 0:
-            k1 = min(nsteps + 1, k + chunk)
-            code = mod.sim_chunk(k, k1, nsteps, L, int(substeps), int(record_every),
-                                 float(bound), q, qd, tau, gain, kf, status, *args_tail)
+            k1 = min(nsteps + 1, k + step)
+            code = chunk(k, k1, nsteps, int(opt.substeps))
             k = k1
             if progress is not None:
                 progress(min(k, nsteps + 1), nsteps + 1)
-    elif integrator == "adaptive":
-        code = _adaptive(mod, plant, controller, tuner, nsteps, L, int(record_every),
-                         float(bound), q, qd, tau, gain, kf, status, fis_fn, args_tail,
-                         rtol, atol, progress)
     else:
-        raise ConfigError("sim.integrator", f"unknown integrator {integrator!r}",
-                          "rk4, adaptive")
+        code = _adaptive(mod, chunk, nsteps, L, x, plant, parts, status, bound, opt, progress)
     elapsed = time.perf_counter() - t0
 
     kept = int(status[2])
@@ -272,51 +340,53 @@ def simulate(plant: Any, controller: Controller, *, duration: float, reference: 
         message = f"diverged: |q| exceeded {bound:g} at t = {diverged_at:.4g} s"
     else:
         message = f"completed {duration:g} s ({nsteps} control periods of {L:g} s)"
-    t_rec = rec_t[:kept].copy()
-    out = {k: v[:kept].copy() for k, v in rec.items()}
-    metrics = compute_metrics(t_rec, out["q"], out["qr"], out["tau"], plant.names,
-                              transient=transient, period=L * record_every,
-                              band=settling_band, diverged=diverged, diverged_at=diverged_at)
-    return Result(names=tuple(plant.names), t=t_rec, q=out["q"], qd=out["qd"],
-                  q_ref=out["qr"], qd_ref=out["qdr"], tau=out["tau"], k_fuzz=out["kf"],
-                  metrics=metrics, diverged=diverged, diverged_at=diverged_at,
-                  message=message, scenario=dict(scenario or {}), elapsed=elapsed)
+    t_rec = rec[0][:kept].copy()
+    out = [r[:kept].copy() for r in rec[1:]]
+    names = tuple(system.plant.names)
+    band = opt.settling_band
+    metrics = compute_metrics(t_rec, out[0], out[2], out[4], names, transient=opt.transient,
+                              period=L * opt.record_every,
+                              band=list(band) if isinstance(band, tuple) else band,
+                              diverged=diverged, diverged_at=diverged_at)
+    return Result(names=names, t=t_rec, q=out[0], qd=out[1], q_ref=out[2], qd_ref=out[3],
+                  tau=out[4], k_fuzz=out[5], metrics=metrics, diverged=diverged,
+                  diverged_at=diverged_at, message=message, scenario=dict(scenario or {}),
+                  elapsed=elapsed)
 
 
-def _adaptive(mod: Any, plant: Any, controller: Controller, tuner: Any, nsteps: int,
-              L: float, record_every: int, bound: float, q: np.ndarray, qd: np.ndarray,
-              tau: np.ndarray, gain: np.ndarray, kf: np.ndarray, status: np.ndarray,
-              fis_fn: Any, args_tail: tuple, rtol: float, atol: float,
-              progress: Callable[[int, int], None] | None) -> int:
-    """Verification path: the controller part of the compiled loop, the plant by solve_ivp."""
+def _adaptive(mod: Any, chunk: Callable[[int, int, int, int], int], nsteps: int, L: float,
+              x: tuple, plant: tuple, parts: dict, status: np.ndarray, bound: float,
+              opt: SimOptions, progress: Callable[[int, int], None] | None) -> int:
+    """Verification path: the controller side in the compiled loop, the plant by solve_ivp."""
     from scipy.integrate import solve_ivp
 
-    (p_work, p_nom, sidx, sb, sops, sconst, ref, dist, cp, cs, tp, ts, fis_data, noise,
-     rec_t, rq, rqd, rqr, rqdr, rtau, rkf) = args_tail
+    q, qd, tau = x[0], x[1], x[2]
     n = q.shape[0]
-    stack = np.empty(STACK)
     taue = np.empty(n)
     acc = np.empty(n)
+    actuator, environment = parts["actuator"], parts["environment"]
+    t_start = [0.0]
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        mod.accel(t, y[:n].copy(), y[n:].copy(), tau, p_work, sidx, sb, sops, sconst, stack,
-                  dist, taue, acc)
+        mod.accel(t, t - t_start[0], y[:n].copy(), y[n:].copy(), tau, plant, actuator,
+                  environment, taue, acc)
         return np.concatenate([y[n:], acc])
 
     for k in range(nsteps + 1):
-        # One control sample by the compiled loop itself (k0 = k, k1 = k + 1, no plant step
-        # because k == nsteps is passed as the last sample).
+        # One control sample by the compiled loop itself: passing k as the last sample
+        # measures, controls and records without a plant step.
         qk, qdk = q.copy(), qd.copy()
-        code = mod.sim_chunk(k, k + 1, k, L, 1, record_every, bound, q, qd, tau, gain, kf,
-                             status, *args_tail)
+        code = chunk(k, k + 1, k, 1)
         if code != 0:
             return code
         if k == nsteps:
             break
+        t_start[0] = k * L
         sol = solve_ivp(rhs, (k * L, (k + 1) * L), np.concatenate([qk, qdk]),
-                        method="DOP853", rtol=rtol, atol=atol)
+                        method="DOP853", rtol=opt.rtol, atol=opt.atol)
         q[:] = sol.y[:n, -1]
         qd[:] = sol.y[n:, -1]
+        mod.actuator_commit(actuator[0], actuator[1], tau, L)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             status[0], status[1] = 1.0, (k + 1) * L
             return 1
@@ -326,6 +396,3 @@ def _adaptive(mod: Any, plant: Any, controller: Controller, tuner: Any, nsteps: 
         if progress is not None and k % max(1, nsteps // 100) == 0:
             progress(k + 1, nsteps + 1)
     return 0
-
-
-__all__ = ["Result", "simulate", "nominal_parameters"]

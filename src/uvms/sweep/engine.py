@@ -39,23 +39,18 @@ MAX_BATCH = 256
 WINDOW_PER_WORKER = 2
 
 
-def default_loader() -> Loader | None:
-    """Return the scenario loader used to check specs, or ``None`` if unavailable.
+def default_loader() -> Loader:
+    """Return the scenario loader used to check specs.
 
     Returns
     -------
-    callable or None
+    callable
         ``loader(base, overrides) -> dict`` built on :func:`uvms.scenarios.load`.
     """
-    import uvms.sim  # noqa: F401 - the run function's package; also settles import order
     from uvms import scenarios
 
-    load = getattr(scenarios, "load", None)
-    if load is None:  # pragma: no cover - scenarios not built
-        return None
-
     def loader(base: Any, overrides: dict[str, Any]) -> Mapping[str, Any]:
-        return load(base, overrides=overrides).to_dict()
+        return scenarios.load(base, overrides).to_dict()
 
     return loader
 

@@ -16,6 +16,9 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["compute_metrics", "energy", "flatten", "iae", "ise", "itae", "max_abs_error",
+           "rmse", "settling_time", "total_variation"]
+
 
 def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     if t.shape[0] < 2:
@@ -25,7 +28,18 @@ def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def rmse(e: np.ndarray) -> np.ndarray | float:
-    """Root-mean-square of the error samples."""
+    """Root-mean-square of the error samples.
+
+    Parameters
+    ----------
+    e : ndarray (K,) or (K, n)
+        Error samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        ``sqrt(mean(e²))`` per column (NaN without samples).
+    """
     e = np.asarray(e, dtype=float)
     if e.shape[0] == 0:
         return np.full(e.shape[1:], np.nan) if e.ndim > 1 else math.nan
@@ -33,17 +47,56 @@ def rmse(e: np.ndarray) -> np.ndarray | float:
 
 
 def iae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of the absolute error, ``∫|e| dt``."""
+    """Integral of the absolute error, ``∫|e| dt``.
+
+    Parameters
+    ----------
+    t : ndarray (K,)
+        Sample times [s].
+    e : ndarray (K,) or (K, n)
+        Error samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        ∫|e| dt by the trapezoidal rule.
+    """
     return _trapz(np.abs(np.asarray(e, dtype=float)), np.asarray(t, dtype=float))
 
 
 def ise(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of the squared error, ``∫e² dt``."""
+    """Integral of the squared error, ``∫e² dt``.
+
+    Parameters
+    ----------
+    t : ndarray (K,)
+        Sample times [s].
+    e : ndarray (K,) or (K, n)
+        Error samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        ∫e² dt by the trapezoidal rule.
+    """
     return _trapz(np.asarray(e, dtype=float) ** 2, np.asarray(t, dtype=float))
 
 
 def itae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of time times absolute error, ``∫t |e| dt``."""
+    """Integral of time times absolute error, ``∫t |e| dt``.
+
+    Parameters
+    ----------
+    t : ndarray (K,)
+        Sample times [s].
+    e : ndarray (K,) or (K, n)
+        Error samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        ∫t |e| dt by the trapezoidal rule.
+    """
     t = np.asarray(t, dtype=float)
     e = np.abs(np.asarray(e, dtype=float))
     w = t.reshape((-1,) + (1,) * (e.ndim - 1))
@@ -51,7 +104,18 @@ def itae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
 
 
 def max_abs_error(e: np.ndarray) -> np.ndarray | float:
-    """Largest ``|e|`` (NaN with no samples)."""
+    """Largest ``|e|`` (NaN with no samples).
+
+    Parameters
+    ----------
+    e : ndarray (K,) or (K, n)
+        Error samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        max |e| per column (NaN without samples).
+    """
     e = np.asarray(e, dtype=float)
     if e.shape[0] == 0:
         return np.full(e.shape[1:], np.nan) if e.ndim > 1 else math.nan
@@ -96,7 +160,18 @@ def energy(t: np.ndarray, tau: np.ndarray, period: float | None = None,
 
 
 def total_variation(tau: np.ndarray) -> np.ndarray | float:
-    """Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure)."""
+    """Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure).
+
+    Parameters
+    ----------
+    tau : ndarray (K,) or (K, n)
+        Torque samples.
+
+    Returns
+    -------
+    float or ndarray (n,)
+        Σ |τ_{k+1} − τ_k| per column.
+    """
     tau = np.asarray(tau, dtype=float)
     if tau.shape[0] < 2:
         return np.zeros(tau.shape[1:]) if tau.ndim > 1 else 0.0
@@ -190,7 +265,18 @@ def compute_metrics(t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, tau: np.nda
 
 
 def flatten(metrics: dict[str, Any]) -> dict[str, float | bool | None]:
-    """Flatten ``metrics`` to ``{"<metric>_<dof>": value, "diverged": ..., ...}``."""
+    """Flatten ``metrics`` to ``{"<metric>_<dof>": value, "diverged": ..., ...}``.
+
+    Parameters
+    ----------
+    metrics : dict
+        The nested metrics of :func:`compute_metrics`.
+
+    Returns
+    -------
+    dict
+        ``{"rmse_x": ..., "diverged": ..., ...}``.
+    """
     out: dict[str, float | bool | None] = {}
     for name, d in metrics["dofs"].items():
         for k, v in d.items():

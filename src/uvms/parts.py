@@ -1,0 +1,392 @@
+"""The parts protocol: what every piece of a closed loop declares.
+
+A closed loop is composed of parts of fixed *kinds* (the order in which the
+simulator calls them each control period is in :mod:`uvms.sim.loop`):
+
+========== ============================================ ==========================
+kind       does                                         scenario table
+========== ============================================ ==========================
+plant      model kernels plus parameter schedules       ``[plant]``
+reference  ``q_d(t), q̇_d(t), q̈_d(t)``                   ``[reference]``
+sensor     true state -> measurement                    ``[noise]``
+tuner      controller signals -> gains                  ``[controller.tuner]``
+controller measurement, reference, gains -> τ            ``[controller]``
+actuator   commanded τ -> applied τ                     ``[actuator]``
+environment forces on the plant (``Q_d`` of Eq. 36)     ``[disturbance]``
+========== ============================================ ==========================
+
+Each part is a frozen, validated dataclass (its parameters, with units in its
+docstring) that declares
+
+- its discrete state, as a :class:`Layout` of named blocks whose sizes depend
+  on the number of coordinates ``n`` (one definition: the compiled functions
+  read the offsets from the packed parameters, tests and users read the named
+  views from :meth:`Layout.views`);
+- its packed parameters, a tuple of contiguous float64/int64 arrays built by
+  :meth:`Part.pack` for one :class:`BuildContext`;
+- its compiled functions: module-level ``numba.njit(cache=True)`` functions
+  with the fixed signature of its kind (listed in :mod:`uvms.sim.loop`).
+
+Parts of one kind are registered by name in a :class:`Registry`; a scenario
+table's ``type`` picks one.  Adding a part is a new module with the class and
+one registry entry; the loop is never edited.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any, ClassVar, Generic, TypeVar
+
+import numpy as np
+
+from uvms.errors import ConfigError
+
+__all__ = ["KINDS", "BuildContext", "Layout", "Part", "Registry", "check_keys"]
+
+#: The kinds of part a closed loop is composed of.
+KINDS = ("plant", "reference", "sensor", "tuner", "controller", "actuator", "environment")
+
+
+@dataclasses.dataclass(frozen=True)
+class BuildContext:
+    """What a part may need to know to pack its parameters for one run.
+
+    Parameters
+    ----------
+    n : int
+        Number of generalized coordinates of the plant.
+    names : tuple of str
+        Their names.
+    L : float
+        Control period [s].
+    nsteps : int
+        Number of control periods of the run (samples ``k = 0 .. nsteps``).
+    seed : int
+        Seed of the run (a part draws its random numbers before the loop, from it).
+    """
+
+    n: int
+    names: tuple[str, ...]
+    L: float
+    nsteps: int
+    seed: int = 0
+
+
+class Layout:
+    """Named blocks of a part's discrete state vector, sized from ``n``.
+
+    Parameters
+    ----------
+    **blocks : callable or int
+        Block name -> size, either a number or ``size(n) -> int``.  Blocks are
+        laid out in the given order.
+
+    Examples
+    --------
+    >>> lay = Layout(q_prev=lambda n: n, count=1)
+    >>> lay.size(4), lay.offsets(4).tolist()
+    (5, [0, 4, 5])
+    """
+
+    def __init__(self, **blocks: Callable[[int], int] | int) -> None:
+        self._blocks = dict(blocks)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Block names in layout order."""
+        return tuple(self._blocks)
+
+    def sizes(self, n: int) -> dict[str, int]:
+        """Size of every block for ``n`` coordinates.
+
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        dict of str to int
+        """
+        return {k: int(v(n) if callable(v) else v) for k, v in self._blocks.items()}
+
+    def size(self, n: int) -> int:
+        """Length of the state vector for ``n`` coordinates.
+
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        int
+        """
+        return sum(self.sizes(n).values())
+
+    def offsets(self, n: int) -> np.ndarray:
+        """Start of every block and the end of the last one (int64, ``len(names) + 1``).
+
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        numpy.ndarray
+            What compiled functions read the blocks' positions from.
+        """
+        out = [0]
+        for s in self.sizes(n).values():
+            out.append(out[-1] + s)
+        return np.asarray(out, dtype=np.int64)
+
+    def views(self, state: np.ndarray, n: int) -> dict[str, np.ndarray]:
+        """Named views into a state vector (for tests, debugging and docs).
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            A state vector of :meth:`size` entries.
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+        """
+        off = self.offsets(n)
+        if state.shape != (int(off[-1]),):
+            raise ValueError(f"state has shape {state.shape}, the layout needs ({off[-1]},)")
+        return {name: state[off[i]:off[i + 1]] for i, name in enumerate(self.names)}
+
+
+EMPTY = Layout()
+
+
+@dataclasses.dataclass(frozen=True)
+class Part:
+    """Base class of every part (see the module docstring).
+
+    Subclasses set :attr:`kind` and :attr:`type_name`, declare :attr:`layout`,
+    and implement :meth:`pack`, :meth:`functions` and :meth:`from_config`.
+    """
+
+    #: Kind of part (one of :data:`KINDS`).
+    kind: ClassVar[str] = ""
+    #: Registry name (the scenario table's ``type``).
+    type_name: ClassVar[str] = ""
+    #: Keys accepted in the part's scenario table besides ``type``.
+    keys: ClassVar[tuple[str, ...]] = ()
+    #: Default value of every key in :attr:`keys`.
+    defaults: ClassVar[dict[str, Any]] = {}
+    #: Named blocks of the discrete state.
+    layout: ClassVar[Layout] = EMPTY
+
+    def state_size(self, n: int) -> int:
+        """Length of the part's discrete state for ``n`` coordinates.
+
+        Parameters
+        ----------
+        n : int
+            Number of coordinates.
+
+        Returns
+        -------
+        int
+        """
+        return self.layout.size(n)
+
+    def initial_state(self, ctx: BuildContext) -> np.ndarray:
+        """The discrete state at ``t = 0`` (zeros unless a part says otherwise).
+
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run.
+
+        Returns
+        -------
+        numpy.ndarray
+            Never empty: compiled code is typed on a float64 vector.
+        """
+        return np.zeros(max(1, self.state_size(ctx.n)))
+
+    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
+        """The part's parameters as a tuple of contiguous arrays for one run.
+
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
+        raise NotImplementedError
+
+    def functions(self) -> dict[str, Callable[..., Any]]:
+        """The part's compiled functions by stage name (signatures in :mod:`uvms.sim.loop`).
+
+        Returns
+        -------
+        dict of str to numba dispatcher
+        """
+        raise NotImplementedError
+
+    @classmethod
+    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        """Check a scenario table for this part and return it with defaults filled in.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table (``type`` included).
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name for error messages.
+
+        Returns
+        -------
+        dict
+            The resolved table (TOML-serialisable); :meth:`from_config` accepts it.
+        """
+        check_keys(cfg, ("type", *cls.keys), prefix)
+        out = {"type": cls.type_name, **cls.defaults}
+        out.update({k: v for k, v in cfg.items() if k != "type"})
+        cls.from_config(out, n, prefix)  # validates every value, names the key
+        return out
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> Part:
+        """Build the part from its (resolved) scenario table.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name for error messages.
+
+        Returns
+        -------
+        Part
+        """
+        raise NotImplementedError
+
+
+P = TypeVar("P", bound=type)
+
+
+class Registry(Generic[P]):
+    """Part classes of one kind by name.
+
+    Parameters
+    ----------
+    kind : str
+        The kind (for error messages).
+    field : str
+        Dotted key naming the type in a scenario (``"actuator.type"``).
+    """
+
+    def __init__(self, kind: str, field: str) -> None:
+        self.kind = kind
+        self.field = field
+        self._classes: dict[str, P] = {}
+
+    def register(self, cls: P) -> P:
+        """Class decorator: add ``cls`` under its ``type_name``.
+
+        Parameters
+        ----------
+        cls : type
+            A part class.
+
+        Returns
+        -------
+        type
+            ``cls``.
+        """
+        name = cls.type_name  # type: ignore[attr-defined]
+        if not name:
+            raise ValueError(f"{cls.__name__} has no type_name")
+        self._classes[name] = cls
+        return cls
+
+    def get(self, name: Any, field: str | None = None) -> P:
+        """The class registered as ``name``.
+
+        Parameters
+        ----------
+        name : str
+            Registry name.
+        field : str, optional
+            Dotted key for the error message (default: the registry's).
+
+        Returns
+        -------
+        type
+
+        Raises
+        ------
+        ConfigError
+            If ``name`` is not a registered name (or not a string).
+        """
+        if not isinstance(name, str) or name not in self._classes:
+            raise ConfigError(field or self.field, f"unknown {self.kind} {name!r}",
+                              ", ".join(sorted(self._classes)))
+        return self._classes[name]
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and name in self._classes
+
+    def __getitem__(self, name: str) -> P:
+        return self._classes[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(sorted(self._classes))
+
+    def __len__(self) -> int:
+        return len(self._classes)
+
+    def names(self) -> tuple[str, ...]:
+        """Registered names, sorted.
+
+        Returns
+        -------
+        tuple of str
+        """
+        return tuple(sorted(self._classes))
+
+    def items(self) -> list[tuple[str, P]]:
+        """``(name, class)`` pairs, sorted by name.
+
+        Returns
+        -------
+        list of tuple
+        """
+        return sorted(self._classes.items())
+
+
+def check_keys(cfg: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+    """Raise :class:`ConfigError` naming the first key of ``cfg`` not in ``allowed``.
+
+    Parameters
+    ----------
+    cfg : mapping
+        A scenario table.
+    allowed : tuple of str
+        Accepted keys.
+    prefix : str
+        Dotted table name.
+    """
+    for key in cfg:
+        if key not in allowed:
+            raise ConfigError(f"{prefix}.{key}" if prefix else str(key), "unknown key",
+                              ", ".join(sorted(allowed)))

@@ -1,0 +1,301 @@
+"""Reference parts: ``q_d(t)``, ``q̇_d(t)``, ``q̈_d(t)`` for every coordinate.
+
+Both shipped kinds are sums of the same terms per coordinate,
+``q_d(t) = c + A sin(ωt + ϕ) + B (1 − e^(−t/T))`` (rows ``(c, A, ω, ϕ, B, T)``):
+
+- ``"paper"``: the paper's references (Eq. 33, READING.md §2), ``x_d = sin t``,
+  ``z_d = cos t``, ``θ_d = φ_d = π (1 − e^(−t/2))``; coordinates without one are held at 0;
+- ``"components"``: the six terms given per coordinate in the scenario.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from uvms.control.base import per_dof
+from uvms.errors import ConfigError
+from uvms.parts import BuildContext, Part, Registry, check_keys
+
+__all__ = ["REFERENCES", "PAPER_REFERENCE", "ComponentsReference", "PaperReference",
+           "RowsReference", "reference_eval", "reference_rows"]
+
+#: Registry of ``reference.type`` names.
+REFERENCES: Registry = Registry("reference", "reference.type")
+
+#: The paper's references (Eq. 33, READING.md §2) per coordinate name, rows (c, A, ω, ϕ, B, T).
+PAPER_REFERENCE = {
+    "x": (0.0, 1.0, 1.0, 0.0, 0.0, 0.0),             # x_d = sin t
+    "z": (0.0, 1.0, 1.0, math.pi / 2, 0.0, 0.0),     # z_d = cos t
+    "pitch": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),     # θ_d = π (1 − e^(−t/2))
+    "joint": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),     # φ_d = π (1 − e^(−t/2))
+    "q2": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),
+}
+COMPONENTS = {"offset": 0.0, "amplitude": 0.0, "omega": 0.0, "phase": 0.0, "rise": 0.0,
+              "rise_time": 0.0}
+
+
+@nb.njit(cache=True, inline="always")
+def reference_eval(rp, t, qr, qdr, qddr):
+    """Write ``q_d(t) = c + A sin(ωt + ϕ) + B (1 − e^(−t/T))`` and its derivatives.
+
+    ``rp[0]`` has one row per coordinate: ``(c, A, ω, ϕ, B, T)``; ``T <= 0`` drops
+    the exponential term.
+    """
+    ref = rp[0]
+    for i in range(ref.shape[0]):
+        c, a, w, ph, b, tc = ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3], ref[i, 4], ref[i, 5]
+        sn = math.sin(w * t + ph)
+        cs = math.cos(w * t + ph)
+        qr[i] = c + a * sn
+        qdr[i] = a * w * cs
+        qddr[i] = -a * w * w * sn
+        if tc > 0.0:
+            ex = math.exp(-t / tc)
+            qr[i] += b * (1.0 - ex)
+            qdr[i] += b / tc * ex
+            qddr[i] -= b / (tc * tc) * ex
+
+
+class _Rows(Part):
+    """Shared code of the references given as rows ``(c, A, ω, ϕ, B, T)``."""
+
+    kind: ClassVar[str] = "reference"
+
+    def rows(self, names: Sequence[str]) -> np.ndarray:
+        """The reference rows for these coordinates, shape ``(n, 6)``.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Coordinate names.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        raise NotImplementedError
+
+    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
+        """``(rows,)``.
+
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+        """
+        rows = np.ascontiguousarray(self.rows(ctx.names), dtype=np.float64)
+        if rows.shape != (ctx.n, 6):
+            raise ConfigError("reference", f"must have shape ({ctx.n}, 6), got {rows.shape}")
+        return (rows,)
+
+    def functions(self) -> dict[str, Callable[..., Any]]:
+        """``reference_eval``.
+
+        Returns
+        -------
+        dict of str to numba dispatcher
+        """
+        return {"reference_eval": reference_eval}
+
+
+@REFERENCES.register
+@dataclasses.dataclass(frozen=True)
+class PaperReference(_Rows):
+    """The paper's references by coordinate name (Eq. 33, READING.md §2)."""
+
+    type_name: ClassVar[str] = "paper"
+
+    def rows(self, names: Sequence[str]) -> np.ndarray:
+        """Rows of :data:`PAPER_REFERENCE`; zeros for other coordinates.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Coordinate names.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return np.array([PAPER_REFERENCE.get(nm, (0.0,) * 6) for nm in names], dtype=float)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int,
+                    prefix: str = "reference") -> PaperReference:
+        """From ``{type = "paper"}``.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
+
+        Returns
+        -------
+        PaperReference
+        """
+        check_keys(cfg, ("type",), prefix)
+        return cls()
+
+
+@REFERENCES.register
+@dataclasses.dataclass(frozen=True)
+class ComponentsReference(_Rows):
+    """``q_d,i(t) = offset + amplitude sin(omega t + phase) + rise (1 − e^(−t/rise_time))``.
+
+    Parameters
+    ----------
+    offset, amplitude, omega, phase, rise, rise_time : tuple of float
+        One value per coordinate [m or rad, m or rad, rad/s, rad, m or rad, s].
+    """
+
+    type_name: ClassVar[str] = "components"
+    keys: ClassVar[tuple[str, ...]] = tuple(COMPONENTS)
+    defaults: ClassVar[dict[str, Any]] = {}
+
+    offset: tuple[float, ...] = ()
+    amplitude: tuple[float, ...] = ()
+    omega: tuple[float, ...] = ()
+    phase: tuple[float, ...] = ()
+    rise: tuple[float, ...] = ()
+    rise_time: tuple[float, ...] = ()
+
+    def rows(self, names: Sequence[str]) -> np.ndarray:
+        """Rows from the components.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Coordinate names.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        cols = [getattr(self, c) for c in COMPONENTS]
+        return np.array([[col[i] for col in cols] for i in range(len(names))], dtype=float)
+
+    @classmethod
+    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        """Every component as a list of ``n`` numbers.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
+
+        Returns
+        -------
+        dict
+        """
+        check_keys(cfg, ("type", *COMPONENTS), prefix)
+        out: dict[str, Any] = {"type": cls.type_name}
+        for key, default in COMPONENTS.items():
+            out[key] = list(per_dof(f"{prefix}.{key}", cfg.get(key, default), n))
+        return out
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int,
+                    prefix: str = "reference") -> ComponentsReference:
+        """From a ``{type = "components", ...}`` table.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
+
+        Returns
+        -------
+        ComponentsReference
+        """
+        check_keys(cfg, ("type", *COMPONENTS), prefix)
+        return cls(**{k: per_dof(f"{prefix}.{k}", cfg.get(k, d), n)
+                      for k, d in COMPONENTS.items()})
+
+
+@dataclasses.dataclass(frozen=True)
+class RowsReference(_Rows):
+    """A reference given directly as rows ``(c, A, ω, ϕ, B, T)``, shape ``(n, 6)``.
+
+    Parameters
+    ----------
+    table : array_like
+        The rows (see :func:`reference_eval`).
+    """
+
+    type_name: ClassVar[str] = "rows"
+
+    table: Any = None
+
+    def rows(self, names: Sequence[str]) -> np.ndarray:
+        """The given rows.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Coordinate names (only their number is checked).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return np.asarray(self.table, dtype=np.float64)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], n: int,
+                    prefix: str = "reference") -> RowsReference:
+        """From ``{rows = [[c, A, ω, ϕ, B, T], ...]}`` (not a scenario type).
+
+        Parameters
+        ----------
+        cfg : mapping
+            The table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted table name.
+
+        Returns
+        -------
+        RowsReference
+        """
+        return cls(table=cfg["rows"])
+
+
+def reference_rows(ref: Mapping[str, Any], names: Sequence[str]) -> np.ndarray:
+    """Rows ``(c, A, ω, ϕ, B, T)`` of a resolved ``[reference]`` table.
+
+    Parameters
+    ----------
+    ref : mapping
+        Resolved ``[reference]`` table.
+    names : sequence of str
+        Coordinate names.
+
+    Returns
+    -------
+    numpy.ndarray (n, 6)
+    """
+    part = REFERENCES.get(ref.get("type")).from_config(ref, len(names), "reference")
+    return part.rows(names)
