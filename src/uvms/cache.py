@@ -139,17 +139,17 @@ def _digest_of(path: str, mtime_ns: int, size: int) -> str:
 
 
 def file_digest(path: str | os.PathLike[str]) -> str:
-    """SHA-256 of a file's contents, memoised per process by path, mtime and size.
+    """SHA-256 of a file's contents, as 64 hexadecimal digits.
 
     Parameters
     ----------
     path : path-like
-        The file.
+        The file; memoised per process by real path, modification time and size, so
+        an edited file is read again.
 
     Returns
     -------
     str
-        64 hexadecimal digits.
     """
     real = os.path.realpath(os.fspath(path))
     st = os.stat(real)

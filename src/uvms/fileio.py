@@ -56,24 +56,20 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` (UTF-8, ``\\n`` line ends) to ``path`` atomically.
+    """Write ``text`` to ``path`` atomically, as UTF-8, line ends as given (``\\n``).
 
     Parameters
     ----------
     path : path-like
-        Destination (its folder must exist).
+        Destination; see :func:`write_bytes_atomic`.
     text : str
-        Contents.
+        Contents; no newline translation, on any platform.
 
     Returns
     -------
     pathlib.Path
-        The destination.
     """
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-    return Path(path)
+    return write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:

@@ -11,7 +11,7 @@ decimated record.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,99 +27,84 @@ def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.tensordot(dt, 0.5 * (y[1:] + y[:-1]), axes=(0, 0))
 
 
-def rmse(e: np.ndarray) -> np.ndarray | float:
-    """Root-mean-square of the error samples.
-
-    Parameters
-    ----------
-    e : ndarray (K,) or (K, n)
-        Error samples.
-
-    Returns
-    -------
-    float or ndarray (n,)
-        ``sqrt(mean(e²))`` per column (NaN without samples).
-    """
+def _per_column(e: np.ndarray, reduce: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | float:
     e = np.asarray(e, dtype=float)
     if e.shape[0] == 0:
         return np.full(e.shape[1:], np.nan) if e.ndim > 1 else math.nan
-    return np.sqrt(np.mean(e**2, axis=0))
+    return reduce(e)
 
 
-def iae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of the absolute error, ``∫|e| dt``.
+_SAMPLES_DOC = """{summary}
 
     Parameters
     ----------
-    t : ndarray (K,)
-        Sample times [s].
     e : ndarray (K,) or (K, n)
         Error samples.
 
     Returns
     -------
     float or ndarray (n,)
-        ∫|e| dt by the trapezoidal rule.
+        One value per column of ``e``; NaN without samples.
     """
-    return _trapz(np.abs(np.asarray(e, dtype=float)), np.asarray(t, dtype=float))
 
 
-def ise(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of the squared error, ``∫e² dt``.
-
-    Parameters
-    ----------
-    t : ndarray (K,)
-        Sample times [s].
-    e : ndarray (K,) or (K, n)
-        Error samples.
-
-    Returns
-    -------
-    float or ndarray (n,)
-        ∫e² dt by the trapezoidal rule.
-    """
-    return _trapz(np.asarray(e, dtype=float) ** 2, np.asarray(t, dtype=float))
+def rmse(e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _SAMPLES_DOC
+    return _per_column(e, lambda x: np.sqrt(np.mean(x**2, axis=0)))
 
 
-def itae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:
-    """Integral of time times absolute error, ``∫t |e| dt``.
+def max_abs_error(e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _SAMPLES_DOC
+    return _per_column(e, lambda x: np.max(np.abs(x), axis=0))
 
-    Parameters
-    ----------
-    t : ndarray (K,)
-        Sample times [s].
-    e : ndarray (K,) or (K, n)
-        Error samples.
 
-    Returns
-    -------
-    float or ndarray (n,)
-        ∫t |e| dt by the trapezoidal rule.
-    """
+rmse.__doc__ = _SAMPLES_DOC.format(summary="Root-mean-square of the error samples, "
+                                           "``sqrt(mean(e²))``.")
+max_abs_error.__doc__ = _SAMPLES_DOC.format(summary="Largest ``|e|`` of the error samples.")
+
+
+def _error_integral(t: np.ndarray, e: np.ndarray, weight: str) -> np.ndarray | float:
+    """``∫ w(t, e) dt`` by the trapezoidal rule, ``w`` = ``|e|``, ``e²`` or ``t |e|``."""
     t = np.asarray(t, dtype=float)
-    e = np.abs(np.asarray(e, dtype=float))
+    e = np.asarray(e, dtype=float)
+    if weight == "abs":
+        return _trapz(np.abs(e), t)
+    if weight == "square":
+        return _trapz(e**2, t)
     w = t.reshape((-1,) + (1,) * (e.ndim - 1))
-    return _trapz(w * e, t)
+    return _trapz(w * np.abs(e), t)
 
 
-def max_abs_error(e: np.ndarray) -> np.ndarray | float:
-    """Largest ``|e|`` (NaN with no samples).
+_INTEGRAL_DOC = """Integral of {what}, ``{formula}``, by the trapezoidal rule.
 
     Parameters
     ----------
+    t : ndarray (K,)
+        Sample times [s].
     e : ndarray (K,) or (K, n)
         Error samples.
 
     Returns
     -------
     float or ndarray (n,)
-        max |e| per column (NaN without samples).
+        One value per column of ``e``.
     """
-    e = np.asarray(e, dtype=float)
-    if e.shape[0] == 0:
-        return np.full(e.shape[1:], np.nan) if e.ndim > 1 else math.nan
-    return np.max(np.abs(e), axis=0)
+
+
+def iae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _INTEGRAL_DOC
+    return _error_integral(t, e, "abs")
+
+
+def ise(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _INTEGRAL_DOC
+    return _error_integral(t, e, "square")
+
+
+def itae(t: np.ndarray, e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _INTEGRAL_DOC
+    return _error_integral(t, e, "time")
+
+
+# One parameter description for the three integrals (numpydoc-checked like the others).
+iae.__doc__ = _INTEGRAL_DOC.format(what="the absolute error", formula="∫|e| dt")
+ise.__doc__ = _INTEGRAL_DOC.format(what="the squared error", formula="∫e² dt")
+itae.__doc__ = _INTEGRAL_DOC.format(what="time times the absolute error", formula="∫t |e| dt")
 
 
 def _hold_widths(t: np.ndarray, period: float | None) -> np.ndarray:
@@ -159,23 +144,17 @@ def energy(t: np.ndarray, tau: np.ndarray, period: float | None = None,
     return np.tensordot(w, tau**2, axes=(0, 0))
 
 
-def total_variation(tau: np.ndarray) -> np.ndarray | float:
-    """Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure).
-
-    Parameters
-    ----------
-    tau : ndarray (K,) or (K, n)
-        Torque samples.
-
-    Returns
-    -------
-    float or ndarray (n,)
-        Σ |τ_{k+1} − τ_k| per column.
-    """
+def total_variation(tau: np.ndarray) -> np.ndarray | float:  # noqa: D103 - below
     tau = np.asarray(tau, dtype=float)
     if tau.shape[0] < 2:
         return np.zeros(tau.shape[1:]) if tau.ndim > 1 else 0.0
     return np.sum(np.abs(np.diff(tau, axis=0)), axis=0)
+
+
+total_variation.__doc__ = _SAMPLES_DOC.replace("e : ndarray", "tau : ndarray").replace(
+    "Error samples", "Torque samples").replace("``e``", "``tau``").replace(
+    "NaN without samples", "0 with fewer than two samples").format(
+    summary="Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure).")
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, band: float | Sequence[float]) -> list[Any]:

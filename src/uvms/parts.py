@@ -36,13 +36,14 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Iterator, Mapping
-from typing import Any, ClassVar, Generic, TypeVar
+from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
 
 from uvms.errors import ConfigError
+from uvms.validation import per_dof
 
-__all__ = ["KINDS", "BuildContext", "Layout", "Part", "Registry", "check_keys"]
+__all__ = ["KINDS", "RULES", "BuildContext", "Layout", "Part", "PerDof", "Registry", "check_keys"]
 
 #: The kinds of part a closed loop is composed of.
 KINDS = ("plant", "reference", "sensor", "tuner", "controller", "actuator", "environment")
@@ -98,45 +99,17 @@ class Layout:
         return tuple(self._blocks)
 
     def sizes(self, n: int) -> dict[str, int]:
-        """Size of every block for ``n`` coordinates.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        dict of str to int
-        """
+        """Size of every block for ``n`` coordinates."""
         return {k: int(v(n) if callable(v) else v) for k, v in self._blocks.items()}
 
     def size(self, n: int) -> int:
-        """Length of the state vector for ``n`` coordinates.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        int
-        """
+        """Length of the state vector for ``n`` coordinates."""
         return sum(self.sizes(n).values())
 
     def offsets(self, n: int) -> np.ndarray:
         """Start of every block and the end of the last one (int64, ``len(names) + 1``).
 
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        numpy.ndarray
-            What compiled functions read the blocks' positions from.
+        What compiled functions read the blocks' positions from, for ``n`` coordinates.
         """
         out = [0]
         for s in self.sizes(n).values():
@@ -144,19 +117,7 @@ class Layout:
         return np.asarray(out, dtype=np.int64)
 
     def views(self, state: np.ndarray, n: int) -> dict[str, np.ndarray]:
-        """Named views into a state vector (for tests, debugging and docs).
-
-        Parameters
-        ----------
-        state : numpy.ndarray
-            A state vector of :meth:`size` entries.
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        dict of str to numpy.ndarray
-        """
+        """Named views into a state vector of :meth:`size` entries (for tests and debugging)."""
         off = self.offsets(n)
         if state.shape != (int(off[-1]),):
             raise ValueError(f"state has shape {state.shape}, the layout needs ({off[-1]},)")
@@ -166,51 +127,76 @@ class Layout:
 EMPTY = Layout()
 
 
+#: How a per-coordinate key is checked: any real number, ``> 0`` or ``>= 0``.
+RULES = ("", "positive", "nonnegative")
+
+
+class PerDof(NamedTuple):
+    """A scenario key holding one value per coordinate (a number or a list of ``n``).
+
+    Attributes
+    ----------
+    field : str
+        The part's dataclass field that receives the tuple of ``n`` values.
+    default : float
+        Value for every coordinate when the key is not given.
+    rule : str
+        One of :data:`RULES`.
+    """
+
+    field: str
+    default: float
+    rule: str = ""
+
+
 @dataclasses.dataclass(frozen=True)
 class Part:
     """Base class of every part (see the module docstring).
 
-    Subclasses set :attr:`kind` and :attr:`type_name`, declare :attr:`layout`,
-    and implement :meth:`pack`, :meth:`functions` and :meth:`from_config`.
+    Subclasses set :attr:`kind` and :attr:`type_name`, declare their scenario keys
+    (:attr:`keys`, :attr:`defaults` and, for one-value-per-coordinate keys,
+    :attr:`per_dof`), their :attr:`layout`, and implement :meth:`functions` and,
+    when they have parameters, :meth:`pack`.  The generic :meth:`resolve` and
+    :meth:`from_config` handle tables whose keys are all declared in :attr:`per_dof`.
     """
 
     #: Kind of part (one of :data:`KINDS`).
     kind: ClassVar[str] = ""
     #: Registry name (the scenario table's ``type``).
     type_name: ClassVar[str] = ""
-    #: Keys accepted in the part's scenario table besides ``type``.
+    #: Keys accepted in the part's scenario table besides ``type`` (derived: see below).
     keys: ClassVar[tuple[str, ...]] = ()
-    #: Default value of every key in :attr:`keys`.
+    #: Default value of every key in :attr:`keys` (derived: see below).
     defaults: ClassVar[dict[str, Any]] = {}
+    #: Keys holding one value per coordinate, with their field, default and rule.
+    per_dof: ClassVar[dict[str, PerDof]] = {}
+    #: Other keys, and defaults of keys that are not in :attr:`per_dof`.
+    special_keys: ClassVar[tuple[str, ...]] = ()
+    special_defaults: ClassVar[dict[str, Any]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # One declaration per key: `keys` and `defaults` follow from `special_keys`,
+        # `special_defaults` and `per_dof` unless a class sets them itself.
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__
+        if "keys" not in own and ("per_dof" in own or "special_keys" in own):
+            cls.keys = (*cls.special_keys, *(k for k in cls.per_dof if k not in cls.special_keys))
+        if "defaults" not in own and ("per_dof" in own or "special_defaults" in own):
+            cls.defaults = {**cls.special_defaults,
+                            **{k: d.default for k, d in cls.per_dof.items()}}
     #: Named blocks of the discrete state.
     layout: ClassVar[Layout] = EMPTY
+    #: Stage name -> name of the class attribute holding its compiled function.
+    stages: ClassVar[dict[str, str]] = {}
 
     def state_size(self, n: int) -> int:
-        """Length of the part's discrete state for ``n`` coordinates.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        int
-        """
+        """Length of the part's discrete state for ``n`` coordinates (:attr:`layout`)."""
         return self.layout.size(n)
 
     def initial_state(self, ctx: BuildContext) -> np.ndarray:
-        """The discrete state at ``t = 0`` (zeros unless a part says otherwise).
+        """The discrete state at ``t = 0`` for the run ``ctx``: zeros, never empty.
 
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        numpy.ndarray
-            Never empty: compiled code is typed on a float64 vector.
+        Compiled code is typed on a float64 vector, so a part without state gets one entry.
         """
         return np.zeros(max(1, self.state_size(ctx.n)))
 
@@ -225,8 +211,10 @@ class Part:
         Returns
         -------
         tuple of numpy.ndarray
+            One placeholder array for a part without parameters (compiled code is
+            typed on it).
         """
-        raise NotImplementedError
+        return (np.zeros(1),)
 
     def functions(self) -> dict[str, Callable[..., Any]]:
         """The part's compiled functions by stage name (signatures in :mod:`uvms.sim.loop`).
@@ -234,12 +222,22 @@ class Part:
         Returns
         -------
         dict of str to numba dispatcher
+            By default the class attributes named in :attr:`stages`.
         """
-        raise NotImplementedError
+        return {stage: getattr(type(self), attr) for stage, attr in self.stages.items()}
+
+    @classmethod
+    def _checked(cls, cfg: Mapping[str, Any], n: int, prefix: str, key: str) -> tuple[float, ...]:
+        rule = cls.per_dof[key].rule
+        return per_dof(f"{prefix}.{key}", cfg.get(key, cls.defaults[key]), n,
+                       positive=rule == "positive", nonnegative=rule == "nonnegative")
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
         """Check a scenario table for this part and return it with defaults filled in.
+
+        Per-coordinate keys stay a number when given as one, and become a list of
+        ``n`` numbers otherwise.
 
         Parameters
         ----------
@@ -256,29 +254,26 @@ class Part:
             The resolved table (TOML-serialisable); :meth:`from_config` accepts it.
         """
         check_keys(cfg, ("type", *cls.keys), prefix)
-        out = {"type": cls.type_name, **cls.defaults}
-        out.update({k: v for k, v in cfg.items() if k != "type"})
+        out: dict[str, Any] = {"type": cls.type_name}
+        for key in cls.keys:
+            value = cfg.get(key, cls.defaults[key])
+            if key in cls.per_dof:
+                vals = cls._checked(cfg, n, prefix, key)
+                value = list(vals) if isinstance(value, list) else vals[0]
+            out[key] = value
         cls.from_config(out, n, prefix)  # validates every value, names the key
         return out
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> Part:
-        """Build the part from its (resolved) scenario table.
+        """Build the part from its (resolved) scenario table; arguments as :meth:`resolve`.
 
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name for error messages.
-
-        Returns
-        -------
-        Part
+        The generic version fills the fields of :attr:`per_dof`; a part with other keys
+        overrides it.
         """
-        raise NotImplementedError
+        check_keys(cfg, ("type", *cls.keys), prefix)
+        return cls(**{d.field: cls._checked(cfg, n, prefix, key)  # type: ignore[arg-type]
+                      for key, d in cls.per_dof.items()})
 
 
 P = TypeVar("P", bound=type)
@@ -356,21 +351,11 @@ class Registry(Generic[P]):
         return len(self._classes)
 
     def names(self) -> tuple[str, ...]:
-        """Registered names, sorted.
-
-        Returns
-        -------
-        tuple of str
-        """
+        """Registered names, sorted."""
         return tuple(sorted(self._classes))
 
     def items(self) -> list[tuple[str, P]]:
-        """``(name, class)`` pairs, sorted by name.
-
-        Returns
-        -------
-        list of tuple
-        """
+        """``(name, class)`` pairs, sorted by name."""
         return sorted(self._classes.items())
 
 

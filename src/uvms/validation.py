@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from uvms.errors import ConfigError
 
-__all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state"]
+__all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
+           "per_dof", "check_choice"]
 
 
 def check_real(field: str, value: object) -> float:
@@ -188,3 +190,67 @@ def check_state(field: str, value: object, n: int) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ConfigError(field, "must be finite (found NaN or inf)")
     return arr
+
+
+def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
+            nonnegative: bool = False) -> tuple[float, ...]:
+    """Broadcast a scalar or check a list of ``n`` numbers.
+
+    Parameters
+    ----------
+    field : str
+        Dotted key used in error messages (``"controller.k_D"``).
+    value : float or sequence of float
+        One value for every coordinate, or one per coordinate.
+    n : int
+        Number of coordinates.
+    positive, nonnegative : bool
+        Require ``> 0`` / ``>= 0``.
+
+    Returns
+    -------
+    tuple of float
+    """
+    if isinstance(value, (list, tuple, np.ndarray)):
+        if len(value) != n:
+            raise ConfigError(field,
+                              f"must have {n} entries (one per coordinate), got {len(value)}",
+                              f"a number or a list of {n} numbers")
+        vals = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(value))
+    else:
+        vals = (check_real(field, value),) * n
+    scalar = not isinstance(value, (list, tuple, np.ndarray))
+    for i, v in enumerate(vals):
+        name = field if scalar else f"{field}[{i}]"
+        if positive and not v > 0:
+            raise ConfigError(name, f"must be > 0, got {v:g}", "(0, inf)")
+        if nonnegative and v < 0:
+            raise ConfigError(name, f"must be >= 0, got {v:g}", "[0, inf)")
+    return vals
+
+
+def check_choice(field: str, value: object, choices: Sequence[str]) -> str:
+    """Check that ``value`` is one of the strings ``choices``.
+
+    Parameters
+    ----------
+    field : str
+        Dotted key for the error message.
+    value : object
+        The value.
+    choices : sequence of str
+        The accepted values.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    ConfigError
+        ``"<field>: unknown choice <value> (allowed: ...)"``.
+    """
+    if not isinstance(value, str) or value not in choices:
+        raise ConfigError(field, f"unknown choice {value!r}", ", ".join(choices))
+    return value

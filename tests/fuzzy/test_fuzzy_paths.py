@@ -3,11 +3,14 @@ the compiled kernel is callable from user Numba code and allocates nothing."""
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 import pytest
+from scipy import integrate, optimize
 
-from fuzzy_helpers import random_fis
+from fuzzy_helpers import exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis, sk_eval, skfuzzy_twin
 from uvms.errors import ConfigError
 from uvms.fuzzy import FIS, NoFireError, Rule, Term, Variable, paper_fis
 
@@ -30,6 +33,209 @@ OPTION_SETS = [
 ]
 
 
+# --------------------------------------------------------------------------
+# An oracle independent of the code under test: a plain-Python Mamdani chain.
+# The membership functions are written from their textbook definitions (not
+# with uvms.fuzzy.terms); only the structure of the FIS (names, parameters,
+# options) is read from the object.  Centroids are integrals by
+# scipy.integrate.quad between breakpoints: a uniform grid plus every kink of the
+# aggregated set (term vertices and peaks, clip crossings, crossings of two
+# implied sets), so that quad integrates smooth pieces only.
+
+
+def _mu(kind: str, p: tuple[float, ...], x: float) -> float:
+    """Membership of one point (the vertical-edge value of a triangle/trapezoid is 1)."""
+    if kind == "triangle":  # 0 outside (a, c), 1 at b, straight lines between
+        a, b, c = p
+        if x == b:
+            return 1.0
+        if x <= a or x >= c:
+            return 0.0
+        return (x - a) / (b - a) if x < b else (c - x) / (c - b)
+    if kind == "trapezoid":  # 0 outside (a, d), 1 on [b, c]
+        a, b, c, d = p
+        up = 1.0 if x >= b else (0.0 if x <= a else (x - a) / (b - a))
+        down = 1.0 if x <= c else (0.0 if x >= d else (d - x) / (d - c))
+        return min(up, down)
+    if kind == "gaussian":  # mean m, standard deviation s
+        m, sd = p
+        return math.exp(-((x - m) ** 2) / (2.0 * sd * sd))
+    if kind == "bell":  # generalised bell: centre c, half-width a, slope b
+        c, a, b = p
+        return 1.0 / (1.0 + abs((x - c) / a) ** (2.0 * b))
+    if kind == "sigmoid":  # logistic: inflection c, slope a
+        c, a = p
+        z = -a * (x - c)
+        return 0.0 if z > 700.0 else 1.0 / (1.0 + math.exp(z))
+    if kind == "piecewise_linear":  # linear through (x_i, y_i), end values held outside
+        px, py = p[0::2], p[1::2]
+        if x <= px[0]:
+            return py[0]
+        if x >= px[-1]:
+            return py[-1]
+        for j in range(1, len(px)):
+            if x <= px[j]:
+                return py[j - 1] + (py[j] - py[j - 1]) * (x - px[j - 1]) / (px[j] - px[j - 1])
+    raise ValueError(kind)
+
+
+def _firing(fis: FIS, x) -> list[float]:
+    """Firing strength of every rule at input ``x`` (clipped to the input ranges)."""
+    out = []
+    for r in fis.rules:
+        vals = []
+        for name, tname, neg in r.antecedent:
+            i = fis.input_index(name)
+            v = fis.inputs[i]
+            t = v.terms[v.term_index(tname)]
+            m = _mu(t.kind, t.params, min(max(float(x[i]), v.low), v.high))
+            vals.append(1.0 - m if neg else m)
+        if r.connective == "and":
+            acc = 1.0
+            for m in vals:
+                acc = acc * m if fis.and_method == "prod" else min(acc, m)
+        else:
+            acc = 0.0
+            for m in vals:
+                acc = acc + m - acc * m if fis.or_method == "probor" else max(acc, m)
+        out.append(acc * r.weight)
+    return out
+
+
+def _aggregated(fis: FIS, x):
+    """(F, shapes): the aggregated output set y -> F(y) and its (term, level) pairs."""
+    out = fis.outputs[0]
+    shapes = [(out.terms[out.term_index(t)], w) for r, w in zip(fis.rules, _firing(fis, x))
+              for name, t in r.consequent if name == out.name and w > 0]
+
+    def F(y: float) -> float:
+        f = 0.0
+        for t, w in shapes:
+            m = _mu(t.kind, t.params, y)
+            g = min(w, m) if fis.implication == "min" else w * m
+            f = max(f, g) if fis.aggregation == "max" else f + g - f * g
+        return f
+
+    return F, shapes
+
+
+def _roots(ys: np.ndarray, vals: np.ndarray, h) -> list[float]:
+    """Roots of h between samples ``vals = h(ys)`` where it changes sign (refined by brentq)."""
+    out = []
+    for i in np.flatnonzero(vals[:-1] * vals[1:] < 0):
+        out.append(optimize.brentq(h, ys[i], ys[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
+    i = np.flatnonzero(vals[1:-1] == 0) + 1
+    out += ys[i[vals[i - 1] * vals[i + 1] < 0]].tolist()  # a root exactly on a sample
+    return out
+
+
+def _kinks(fis: FIS, shapes, lo: float, hi: float, n: int = 1025) -> list[float]:
+    """Where the aggregated set may have a kink inside (lo, hi).
+
+    Term vertices and peaks; roots of mu_k - w_k (clip crossings of min
+    implication) and, for max aggregation, of g_j - g_k (two implied sets
+    crossing).  Roots are found from sign changes on a grid that contains the
+    vertices and peaks (so every term is monotone between samples) and then the
+    clip crossings (so every implied set is smooth between samples).
+    """
+    pts = []
+    for t, _ in shapes:
+        if t.kind in ("triangle", "trapezoid"):
+            pts += list(t.params)
+        elif t.kind == "piecewise_linear":
+            pts += list(t.params[0::2])
+        else:  # mean, centre, inflection point
+            pts.append(t.params[0])
+    if fis.aggregation == "max":  # a term implied at several levels: only the largest matters
+        best = {}
+        for t, w in shapes:
+            if w > best.get(t.name, (t, 0.0))[1]:
+                best[t.name] = (t, w)
+        shapes = list(best.values())
+    imp_min = fis.implication == "min"
+
+    def g(k, y):
+        t, w = shapes[k]
+        m = _mu(t.kind, t.params, y)
+        return min(w, m) if imp_min else w * m
+
+    ys = np.unique(np.concatenate([np.linspace(lo, hi, n), [v for v in pts if lo < v < hi]]))
+    if imp_min:
+        for t, w in shapes:
+            vals = np.array([_mu(t.kind, t.params, y) for y in ys]) - w
+            pts += _roots(ys, vals, lambda y, t=t, w=w: _mu(t.kind, t.params, y) - w)
+    if fis.aggregation == "max" and len(shapes) > 1:
+        ys = np.unique(np.concatenate([ys, [v for v in pts if lo < v < hi]]))
+        gs = [np.array([g(k, y) for y in ys]) for k in range(len(shapes))]
+        for j in range(len(shapes)):
+            for k in range(j + 1, len(shapes)):
+                pts += _roots(ys, gs[j] - gs[k], lambda y, j=j, k=k: g(j, y) - g(k, y))
+    return [v for v in pts if lo < v < hi]
+
+
+def _oracle_centroid(fis: FIS, x, n_grid: int = 16) -> float:
+    """Centroid by scipy quad between the kinks of the aggregated set (and a uniform grid)."""
+    out = fis.outputs[0]
+    lo, hi = out.low, out.high
+    F, shapes = _aggregated(fis, x)
+    pts = sorted(set(np.linspace(lo, hi, n_grid + 1).tolist() + _kinks(fis, shapes, lo, hi)))
+    area = moment = 0.0
+    for a, b in zip(pts, pts[1:]):
+        area += integrate.quad(F, a, b, epsabs=1e-15, epsrel=1e-13, limit=200)[0]
+        moment += integrate.quad(lambda y: y * F(y), a, b, epsabs=1e-15, epsrel=1e-13, limit=200)[0]
+    if area == 0.0:  # nothing fired: the default no-fire value, the middle of the range
+        return 0.5 * (lo + hi)
+    return moment / area
+
+
+def _oracle_sampled_centroid(fis: FIS, x) -> float:
+    """MATLAB's rule: centroid of the aggregated set sampled at ``n_samples`` points."""
+    out = fis.outputs[0]
+    F, _ = _aggregated(fis, x)
+    y = np.linspace(out.low, out.high, fis.n_samples)
+    f = np.array([F(v) for v in y])
+    return float(f @ y / f.sum()) if f.sum() > 0 else 0.5 * (out.low + out.high)
+
+
+def _oracle_centre_average(fis: FIS, x) -> float:
+    """Eq. 32: sum w_i c_i / sum w_i, c_i the peak of rule i's (triangular) output term."""
+    out = fis.outputs[0]
+    w = np.array(_firing(fis, x))
+    peaks = []
+    for r in fis.rules:
+        t = out.terms[out.term_index(r.consequent[0][1])]
+        assert t.kind == "triangle"
+        peaks.append(t.params[1])
+    return float(w @ np.array(peaks) / w.sum())
+
+
+def _paper_reference(fis: FIS, opts: dict, xs: np.ndarray) -> tuple[np.ndarray, float]:
+    """Independent values of the paper FIS with options ``opts`` and their tolerance."""
+    if opts.get("mode") == "skfuzzy":
+        pytest.importorskip("skfuzzy")
+        u = {v.name: np.linspace(v.low, v.high, fis.n_samples) for v in fis.inputs + fis.outputs}
+        sim = skfuzzy_twin(fis, u)
+        return np.array([sk_eval(sim, fis, x) for x in xs]), 1e-9
+    if opts.get("mode") == "matlab":
+        return np.array([_oracle_sampled_centroid(fis, x) for x in xs]), 1e-12
+    if fis.defuzzifier == "centre_average":
+        return np.array([_oracle_centre_average(fis, x) for x in xs]), 1e-12
+    if fis.aggregation == "probor":
+        return np.array([_oracle_centroid(fis, x) for x in xs]), 1e-12
+    ref = []
+    for x in xs:  # piecewise-linear, max aggregation: the exact rational oracle
+        pieces, _ = exact_oracle(fis, list(x))
+        if fis.defuzzifier == "bisector":
+            ref.append(exact_bisector(pieces))
+        elif fis.defuzzifier == "mom":
+            ref.append(exact_maxima(pieces)[2])
+        else:
+            assert fis.defuzzifier == "centroid"
+            ref.append(float(exact_centroid(pieces)))
+    return np.array(ref), 1e-12
+
+
+@pytest.mark.filterwarnings("ignore:Passing more than 2 positional arguments:DeprecationWarning")  # skfuzzy
 @pytest.mark.parametrize("opts", OPTION_SETS)
 def test_three_paths_agree_paper(opts):
     fis = paper_fis(**opts)
@@ -45,6 +251,9 @@ def test_three_paths_agree_paper(opts):
     assert np.max(np.abs(batch - out)) <= 1e-12
     assert np.max(np.abs(batch - direct)) <= 1e-12
     assert np.all((batch >= 0) & (batch <= 1))
+    # the paths above share one kernel: check the values against an independent reference
+    ref, tol = _paper_reference(fis, opts, xs)
+    assert np.max(np.abs(batch - ref)) <= tol, np.max(np.abs(batch - ref))
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -60,6 +269,15 @@ def test_three_paths_agree_random_curved(seed):
     _user_loop(kern.fn, kern.data, np.ascontiguousarray(xs), out)
     assert np.max(np.abs(batch - scalar)) <= 1e-12
     assert np.max(np.abs(batch - out)) <= 1e-12
+    # for curved output terms all three paths are one kernel: compare with the
+    # independent plain-Python Mamdani (textbook memberships, scipy quad)
+    # (tolerance 1e-6 of the output range; observed <= 6e-16 at 158 of the 160
+    # points, 7.8e-12 and 7.1e-8 at two points of seed 3, where the kernel's
+    # quadrature is not split at a triangle's line crossing another term's clip level)
+    out_var = fis.outputs[0]
+    ref = np.array([_oracle_centroid(fis, row) for row in xs])
+    err = np.max(np.abs(out - ref))
+    assert err <= 1e-6 * (out_var.high - out_var.low), err
 
 
 def test_inputs_clipped_broadcast_and_named():

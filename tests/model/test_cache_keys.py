@@ -28,11 +28,14 @@ def fresh(tmp_path, monkeypatch):
     monkeypatch.setenv("UVMS_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(mm, "_STRUCTURES", {})
     monkeypatch.setattr(uc, "_LOADED", {})
-    before = set(sys.modules)
+    # The generated model modules of the rest of the session stay what they were:
+    # compiled kernels held elsewhere (the model registry's caches) find their module by
+    # name when Numba loads another specialisation from its cache.
+    saved = {k: v for k, v in sys.modules.items() if k.startswith("uvms_model_")}
     yield tmp_path
-    for name in set(sys.modules) - before:
-        if name.startswith("uvms_model_"):
-            del sys.modules[name]
+    for name in [n for n in sys.modules if n.startswith("uvms_model_")]:
+        del sys.modules[name]
+    sys.modules.update(saved)
 
 
 def _forget():

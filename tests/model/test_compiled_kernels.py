@@ -99,12 +99,12 @@ def test_kernels_write_into_given_arrays():
 
         out_nn = np.full((4, 4), np.nan)
         k.mass_matrix(q, m.p, out_nn)
-        np.testing.assert_allclose(out_nn, M, rtol=1e-12, atol=1e-12 * np.abs(M).max())
+        np.testing.assert_allclose(out_nn, M, rtol=1e-14, atol=1e-14 * np.abs(M).max())
 
         out_n = np.full(4, np.nan)
         k.coriolis(q, qd, m.p, out_n)
-        # finite-difference error of the oracle is ~1e-11 here
-        np.testing.assert_allclose(out_n, c, rtol=0, atol=1e-8 * max(1.0, np.abs(c).max()))
+        # the oracle's finite-difference error is ~4e-11 here (|c| up to ~18)
+        np.testing.assert_allclose(out_n, c, rtol=0, atol=1e-9 * max(1.0, np.abs(c).max()))
 
         out_n = np.full(4, np.nan)
         k.drag(q, qd, m.p, out_n)
@@ -112,14 +112,14 @@ def test_kernels_write_into_given_arrays():
 
         out_n = np.full(4, np.nan)
         k.restoring(q, m.p, out_n)
-        np.testing.assert_allclose(out_n, h, rtol=1e-12, atol=1e-12 * np.abs(h).max())
+        np.testing.assert_allclose(out_n, h, rtol=1e-13, atol=1e-14 * np.abs(h).max())
 
         out_n = np.full(4, np.nan)
         k.forward_dynamics(q, qd, tau, m.p, out_n)
         assert np.isfinite(out_n).all()
         residual = M @ out_n + c + d + h - tau
         scale = max(np.abs(M @ out_n).max(), np.abs(h).max(), np.abs(tau).max())
-        assert np.abs(residual).max() <= 1e-10 * scale + 1e-8, residual
+        assert np.abs(residual).max() <= 1e-13 * scale + 1e-9, residual  # + the oracle C's error
 
         T = k.kinetic_energy(q, qd, m.p)
         assert abs(T - 0.5 * qd @ M @ qd) <= 1e-12 * max(1.0, abs(T))

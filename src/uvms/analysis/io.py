@@ -197,11 +197,12 @@ def prepare_out_dir(out_dir: str | os.PathLike[str], option: str = "--out") -> P
     Returns
     -------
     Path
+        The folder, which exists and takes new files.
 
     Raises
     ------
     ConfigError
-        If the folder cannot be created or written to.
+        Naming ``option``, if the folder cannot be created or written to.
     """
     path = Path(out_dir)
     try:

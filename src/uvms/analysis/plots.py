@@ -52,16 +52,17 @@ def _ylabel(kind: str, angular: bool) -> str:
 
 
 def has_fuzzy(result: ResultLike) -> bool:
-    """True when the run recorded fuzzy gains (some ``k_fuzz`` value is finite).
+    """Whether the run recorded tuner gains (a finite ``k_fuzz`` value).
 
     Parameters
     ----------
-    result : Result-like
-        The run.
+    result : Result or RunData
+        A run, simulated or read back from its folder.
 
     Returns
     -------
     bool
+        ``False`` for a run without a tuner (all ``k_fuzz`` NaN).
     """
     k = getattr(result, "k_fuzz", None)
     return k is not None and np.size(k) > 0 and bool(np.isfinite(np.asarray(k)).any())

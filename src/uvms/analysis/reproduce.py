@@ -149,17 +149,28 @@ def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
                      "unless the sliding terms act.")
 
 
-def _slowest_estimate(r: ResultLike) -> tuple[str, float, float | None] | None:
-    """(dof, L·M_ii/M̄_ii, duration) of the slowest per-dof estimate of a TDC run."""
+def _tde_at_start(r: ResultLike) -> tuple[dict[str, Any], np.ndarray, np.ndarray, float] | None:
+    """``(tde_analysis, M(q0), M̄, L)`` of a TDC run; ``None`` without ``M̄`` or ``L``.
+
+    Raises whatever building the model raises (the callers report it or skip).
+    """
     M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
     L = _get(r.scenario, "controller.L")
     if M_bar is None or L is None:
         return None
+    M = model_for(r.scenario).mass_matrix(np.asarray(r.q)[0])
+    return tde_analysis(M, M_bar, float(L)), M, M_bar, float(L)
+
+
+def _slowest_estimate(r: ResultLike) -> tuple[str, float, float | None] | None:
+    """(dof, L·M_ii/M̄_ii, duration) of the slowest per-dof estimate of a TDC run."""
     try:
-        M = model_for(r.scenario).mass_matrix(np.asarray(r.q)[0])
+        found = _tde_at_start(r)
     except Exception:  # reported by the estimator section
         return None
-    a = tde_analysis(M, M_bar, float(L))
+    if found is None:
+        return None
+    a = found[0]
     i = int(np.argmax(a["tau_approx"]))
     duration = _get(r.scenario, "duration")
     return r.names[i], float(a["tau_approx"][i]), float(duration) if duration else None
@@ -167,15 +178,13 @@ def _slowest_estimate(r: ResultLike) -> tuple[str, float, float | None] | None:
 
 def _estimator_sentence(name: str, r: ResultLike) -> str | None:
     """One sentence: the slowest per-dof estimator time constant of a TDC run, from M(q0)."""
-    M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
-    L = _get(r.scenario, "controller.L")
-    if M_bar is None or L is None:
-        return None
     try:
-        M = model_for(r.scenario).mass_matrix(np.asarray(r.q)[0])
+        found = _tde_at_start(r)
     except Exception as exc:  # the report states what it could not compute
         return f"`{name}`: mass matrix not available ({exc})."
-    a = tde_analysis(M, M_bar, float(L))
+    if found is None:
+        return None
+    a, M, M_bar, L = found
     i = int(np.argmax(a["tau_approx"]))
     dof = r.names[i]
     duration = _get(r.scenario, "duration")

@@ -56,7 +56,7 @@ def tuner_type(cfg: Mapping[str, Any], prefix: str = "controller") -> str:
     cfg : mapping
         The ``[controller]`` table.
     prefix : str
-        Dotted prefix for error messages.
+        Where the table is in the scenario, for error messages.
 
     Returns
     -------
@@ -89,13 +89,14 @@ def build_tuner(cfg: Mapping[str, Any], controller: Controller, n: int,
     controller : Controller
         The controller it tunes (it must be tunable).
     n : int
-        Number of coordinates.
+        How many coordinates the plant has.
     prefix : str
-        Dotted prefix for error messages.
+        Where the table is in the scenario, for error messages (``"controller"``).
 
     Returns
     -------
     Part or None
+        ``None`` when the table has no tuner or ``type = "none"``.
     """
     ttype = tuner_type(cfg, prefix)
     if ttype == "none":

@@ -29,10 +29,10 @@ from typing import Any, ClassVar
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.parts import BuildContext, Part, Registry, check_keys
-from uvms.validation import check_range, check_real
+from uvms.parts import BuildContext, Part, PerDof, Registry, check_keys
+from uvms.validation import check_range, per_dof
 
-__all__ = ["REGISTRY", "Controller", "as_array", "check_keys", "check_period", "per_dof",
+__all__ = ["REGISTRY", "Controller", "PerDof", "as_array", "check_keys", "check_period", "per_dof",
            "register", "resolve_mbar"]
 
 #: Registry of ``controller.type`` names -> classes (filled by :func:`register`).
@@ -53,43 +53,6 @@ def register(cls: type[Controller]) -> type[Controller]:
         ``cls``.
     """
     return REGISTRY.register(cls)
-
-
-def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
-            nonnegative: bool = False) -> tuple[float, ...]:
-    """Broadcast a scalar or check a list of ``n`` numbers.
-
-    Parameters
-    ----------
-    field : str
-        Dotted key used in error messages (``"controller.k_D"``).
-    value : float or sequence of float
-        One value for every coordinate, or one per coordinate.
-    n : int
-        Number of coordinates.
-    positive, nonnegative : bool
-        Require ``> 0`` / ``>= 0``.
-
-    Returns
-    -------
-    tuple of float
-    """
-    if isinstance(value, (list, tuple, np.ndarray)):
-        if len(value) != n:
-            raise ConfigError(field,
-                              f"must have {n} entries (one per coordinate), got {len(value)}",
-                              f"a number or a list of {n} numbers")
-        vals = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(value))
-    else:
-        vals = (check_real(field, value),) * n
-    scalar = not isinstance(value, (list, tuple, np.ndarray))
-    for i, v in enumerate(vals):
-        name = field if scalar else f"{field}[{i}]"
-        if positive and not v > 0:
-            raise ConfigError(name, f"must be > 0, got {v:g}", "(0, inf)")
-        if nonnegative and v < 0:
-            raise ConfigError(name, f"must be >= 0, got {v:g}", "[0, inf)")
-    return vals
 
 
 def check_period(field: str, value: Any) -> float:
@@ -125,6 +88,7 @@ class Controller(Part):
     """
 
     kind: ClassVar[str] = "controller"
+    stages: ClassVar[dict[str, str]] = {"controller_step": "step"}
     #: Whether a gain tuner may schedule this controller's gains.
     tunable: ClassVar[bool] = False
     #: The compiled update (signature in the module docstring).
@@ -147,14 +111,6 @@ class Controller(Part):
         """Slope λ of the controller's sliding surface, if it has one (tuners reuse it)."""
         return None
 
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``controller_step``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
-        return {"controller_step": type(self).step}
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """The controller's parameter arrays for ``n`` coordinates (without the offsets).
@@ -220,21 +176,7 @@ class Controller(Part):
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> dict:
-        """The ``[controller]`` table with defaults filled in (the tuner table kept as given).
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        dict
-        """
+        """The ``[controller]`` table with defaults filled in (its tuner table aside)."""
         out = {"type": cls.type_name, **cls.defaults,
                **{k: v for k, v in cfg.items() if k != "tuner"}}
         cls.from_config(out, n, prefix)
@@ -242,22 +184,20 @@ class Controller(Part):
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> Controller:
-        """Build the controller from a scenario's ``[controller]`` table.
+        """Build the controller from ``L``, the keys of :attr:`per_dof` and :meth:`special_fields`.
 
-        Parameters
-        ----------
-        cfg : mapping
-            Keys ``L`` and the class's :attr:`keys` (``type`` and ``tuner`` are ignored).
-        n : int
-            Number of coordinates of the plant.
-        prefix : str
-            Dotted prefix for error messages.
-
-        Returns
-        -------
-        Controller
+        ``type`` and ``tuner`` are ignored; missing keys take the class defaults.
         """
-        raise NotImplementedError
+        check_keys(cfg, ("type", "L", "tuner", *cls.keys), prefix)
+        kw: dict[str, Any] = {"L": check_period(f"{prefix}.L", cls.default(cfg, "L"))}
+        kw.update(cls.special_fields(cfg, n, prefix))
+        kw.update({d.field: cls._checked(cfg, n, prefix, key) for key, d in cls.per_dof.items()})
+        return cls(**kw)
+
+    @classmethod
+    def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        """Dataclass fields from the keys that are not per coordinate (``M_bar``, ``model``)."""
+        return {}
 
 
 def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...] | str:

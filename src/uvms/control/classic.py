@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import Controller, as_array, check_keys, check_period, per_dof, register
+from uvms.control.base import Controller, PerDof, as_array, register
 from uvms.errors import ConfigError
 from uvms.parts import Layout
 
@@ -65,14 +65,31 @@ def ctc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 
 
 def _nominal(field: str, value: Any) -> str:
-    if value not in NOMINAL_CHOICES:
+    if not isinstance(value, str) or value not in NOMINAL_CHOICES:
         raise ConfigError(field, f"unknown nominal model {value!r}", ", ".join(NOMINAL_CHOICES))
     return value
 
 
+class _ModelBased(Controller):
+    """A controller whose update uses its nominal model, chosen by the key ``model``."""
+
+    @classmethod
+    def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        """``model``: the nominal model, ``"rigid"`` or ``"full"``."""
+        return {"model": _nominal(f"{prefix}.model", cls.default(cfg, "model"))}
+
+    @property
+    def needs_model(self) -> bool:  # noqa: D102 - see Controller
+        return True
+
+    @property
+    def nominal(self) -> str:  # noqa: D102 - see Controller
+        return self.model  # type: ignore[attr-defined] - a field of every subclass
+
+
 @register
 @dataclasses.dataclass(frozen=True)
-class SMC(Controller):
+class SMC(_ModelBased):
     """Sliding-mode baseline of Fig. 9 (READING.md §3).
 
     ``τ = M̂(q)(q̈_d + λ ė) + n̂(q, q̇) + K sat(s/φ)``, ``s = ė + λ e``, where
@@ -97,9 +114,11 @@ class SMC(Controller):
     type_name: ClassVar[str] = "smc"
     step: ClassVar[Any] = smc_step
     tunable: ClassVar[bool] = True
-    keys: ClassVar[tuple[str, ...]] = ("lambda", "K", "phi", "model")
-    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "lambda": 5.0, "K": 10.0, "phi": 0.1,
-                                          "model": "rigid"}
+    special_keys: ClassVar[tuple[str, ...]] = ("model",)
+    special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "rigid"}
+    per_dof: ClassVar[dict[str, PerDof]] = {"lambda": PerDof("lam", 5.0, "positive"),
+                                            "K": PerDof("K", 10.0, "nonnegative"),
+                                            "phi": PerDof("phi", 0.1, "positive")}
 
     lam: tuple[float, ...] = ()
     K: tuple[float, ...] = ()
@@ -107,42 +126,13 @@ class SMC(Controller):
     model: str = "rigid"
 
     @property
-    def needs_model(self) -> bool:
-        return True
-
-    @property
-    def nominal(self) -> str:
-        return self.model
-
-    @property
     def surface_lambda(self) -> tuple[float, ...]:
         return self.lam
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
-        """``(λ, K, φ)``.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(λ, K, φ)``."""
         return (as_array(self.lam, n, "controller.lambda"), as_array(self.K, n, "controller.K"),
                 as_array(self.phi, n, "controller.phi"))
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> SMC:
-        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
-        return cls(
-            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
-            lam=per_dof(f"{prefix}.lambda", cls.default(cfg, "lambda"), n, positive=True),
-            K=per_dof(f"{prefix}.K", cls.default(cfg, "K"), n, nonnegative=True),
-            phi=per_dof(f"{prefix}.phi", cls.default(cfg, "phi"), n, positive=True),
-            model=_nominal(f"{prefix}.model", cls.default(cfg, "model")),
-        )
 
 
 @register
@@ -162,42 +152,24 @@ class PID(Controller):
     step: ClassVar[Any] = pid_step
     layout: ClassVar[Layout] = Layout(integral=lambda n: n)
     tunable: ClassVar[bool] = True
-    keys: ClassVar[tuple[str, ...]] = ("K_P", "K_I", "K_D")
-    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "K_P": 100.0, "K_I": 10.0, "K_D": 50.0}
+    special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001}
+    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v, "nonnegative") for k, v in
+                                            (("K_P", 100.0), ("K_I", 10.0), ("K_D", 50.0))}
 
     K_P: tuple[float, ...] = ()
     K_I: tuple[float, ...] = ()
     K_D: tuple[float, ...] = ()
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
-        """``(K_P, K_I, K_D)``.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(K_P, K_I, K_D)``."""
         return (as_array(self.K_P, n, "controller.K_P"), as_array(self.K_I, n, "controller.K_I"),
                 as_array(self.K_D, n, "controller.K_D"))
 
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> PID:
-        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
-        return cls(
-            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
-            K_P=per_dof(f"{prefix}.K_P", cls.default(cfg, "K_P"), n, nonnegative=True),
-            K_I=per_dof(f"{prefix}.K_I", cls.default(cfg, "K_I"), n, nonnegative=True),
-            K_D=per_dof(f"{prefix}.K_D", cls.default(cfg, "K_D"), n, nonnegative=True),
-        )
 
 
 @register
 @dataclasses.dataclass(frozen=True)
-class ComputedTorque(Controller):
+class ComputedTorque(_ModelBased):
     """Computed-torque control with the nominal model (Eq. 24–26 with ``Ĥ`` exact).
 
     ``τ = M̂(q)(q̈_d + k_D ė + k_P e) + n̂(q, q̇)``; with a perfect model the error
@@ -215,42 +187,16 @@ class ComputedTorque(Controller):
 
     type_name: ClassVar[str] = "ctc"
     step: ClassVar[Any] = ctc_step
-    keys: ClassVar[tuple[str, ...]] = ("k_D", "k_P", "model")
-    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "k_D": 20.0, "k_P": 5.0, "model": "full"}
+    special_keys: ClassVar[tuple[str, ...]] = ("model",)
+    special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "full"}
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, "nonnegative"),
+                                            "k_P": PerDof("k_P", 5.0, "nonnegative")}
 
     k_D: tuple[float, ...] = ()
     k_P: tuple[float, ...] = ()
     model: str = "full"
 
-    @property
-    def needs_model(self) -> bool:
-        return True
-
-    @property
-    def nominal(self) -> str:
-        return self.model
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
-        """``(k_D, k_P)``.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(k_D, k_P)``."""
         return (as_array(self.k_D, n, "controller.k_D"), as_array(self.k_P, n, "controller.k_P"))
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "controller") -> ComputedTorque:
-        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
-        return cls(
-            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
-            k_D=per_dof(f"{prefix}.k_D", cls.default(cfg, "k_D"), n, nonnegative=True),
-            k_P=per_dof(f"{prefix}.k_P", cls.default(cfg, "k_P"), n, nonnegative=True),
-            model=_nominal(f"{prefix}.model", cls.default(cfg, "model")),
-        )

@@ -29,8 +29,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import (Controller, as_array, check_keys, check_period, per_dof,
-                               register, resolve_mbar)
+from uvms.control.base import Controller, PerDof, as_array, register, resolve_mbar
 from uvms.errors import ConfigError
 from uvms.parts import Layout
 
@@ -154,9 +153,10 @@ class TDC(Controller):
     type_name: ClassVar[str] = "tdc"
     layout: ClassVar[Layout] = TDC_LAYOUT
     step: ClassVar[Any] = tdc_step
-    keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P")
-    defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model", "k_D": 20.0,
-                                          "k_P": 5.0}
+    special_keys: ClassVar[tuple[str, ...]] = ("M_bar",)
+    special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model"}
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, "nonnegative"),
+                                            "k_P": PerDof("k_P", 5.0, "nonnegative")}
 
     M_bar: Any = "model"
     k_D: tuple[float, ...] = ()
@@ -167,34 +167,15 @@ class TDC(Controller):
         return self.M_bar == "model"
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
-        """``(M̄, k_D, k_P, [M̄ is "model"])``.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(M̄, k_D, k_P, [M̄ is "model"])``."""
         mb, flags = _mbar_array(self.M_bar, n)
         return (mb, as_array(self.k_D, n, "controller.k_D"),
                 as_array(self.k_P, n, "controller.k_P"), flags)
 
     @classmethod
-    def _common(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        return dict(
-            L=check_period(f"{prefix}.L", cls.default(cfg, "L")),
-            M_bar=resolve_mbar(f"{prefix}.M_bar", cls.default(cfg, "M_bar"), n),
-            k_D=per_dof(f"{prefix}.k_D", cls.default(cfg, "k_D"), n, nonnegative=True),
-            k_P=per_dof(f"{prefix}.k_P", cls.default(cfg, "k_P"), n, nonnegative=True),
-        )
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> TDC:
-        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
-        return cls(**cls._common(cfg, n, prefix))
+    def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
+        """``M_bar``: a diagonal, a matrix, a scalar γ or ``"model"`` (:func:`resolve_mbar`)."""
+        return {"M_bar": resolve_mbar(f"{prefix}.M_bar", cls.default(cfg, "M_bar"), n)}
 
 
 @register
@@ -222,9 +203,10 @@ class TDCTSMPID(TDC):
     layout: ClassVar[Layout] = TDC_TSM_PID_LAYOUT
     step: ClassVar[Any] = tdc_tsm_pid_step
     tunable: ClassVar[bool] = True
-    keys: ClassVar[tuple[str, ...]] = ("M_bar", "k_D", "k_P", "lambda1", "phi", "N1", "N2")
-    defaults: ClassVar[dict[str, Any]] = {**TDC.defaults, "lambda1": 5.0, "phi": 0.1,
-                                          "N1": 10.0, "N2": 10.0}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        **TDC.per_dof, "lambda1": PerDof("lambda1", 5.0, "positive"),
+        "phi": PerDof("phi", 0.1, "positive"), "N1": PerDof("N1", 10.0, "nonnegative"),
+        "N2": PerDof("N2", 10.0, "nonnegative")}
 
     lambda1: tuple[float, ...] = ()
     phi: tuple[float, ...] = ()
@@ -236,34 +218,12 @@ class TDCTSMPID(TDC):
         return self.lambda1
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
-        """``(M̄, k_D, k_P, λ1, φ, N1, N2, [M̄ is "model"])``.
-
-        Parameters
-        ----------
-        n : int
-            Number of coordinates.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(M̄, k_D, k_P, λ1, φ, N1, N2, [M̄ is "model"])``."""
         mb, flags = _mbar_array(self.M_bar, n)
         vec = {k: as_array(getattr(self, k), n, f"controller.{k}")
                for k in ("k_D", "k_P", "lambda1", "phi", "N1", "N2")}
         return (mb, vec["k_D"], vec["k_P"], vec["lambda1"], vec["phi"], vec["N1"], vec["N2"],
                 flags)
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "controller") -> TDCTSMPID:
-        check_keys(cfg, cls.keys + ("type", "L", "tuner"), prefix)
-        return cls(
-            **cls._common(cfg, n, prefix),
-            lambda1=per_dof(f"{prefix}.lambda1", cls.default(cfg, "lambda1"), n, positive=True),
-            phi=per_dof(f"{prefix}.phi", cls.default(cfg, "phi"), n, positive=True),
-            N1=per_dof(f"{prefix}.N1", cls.default(cfg, "N1"), n, nonnegative=True),
-            N2=per_dof(f"{prefix}.N2", cls.default(cfg, "N2"), n, nonnegative=True),
-        )
 
 
 def tde_time_constant(L: float, m_true: float, m_bar: float) -> float:

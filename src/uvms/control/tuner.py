@@ -154,17 +154,7 @@ class FuzzyGainTuner(Part):
         _surface("controller.tuner.surface", self.surface)
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """Parameter tuple ``tp`` of :func:`fuzzy_inputs`: ``(λ, s_scale, ṡ_scale, offsets)``.
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """Parameter tuple ``tp`` of :func:`fuzzy_inputs`: ``(λ, s_scale, ṡ_scale, offsets)``."""
         n = ctx.n
         return (as_array(self.lam, n, "controller.tuner.lambda"),
                 as_array(self.s_scale, n, "controller.tuner.s_scale"),
@@ -197,15 +187,6 @@ class FuzzyGainTuner(Part):
         A compiled FIS keeps the ``hold`` policy's last value in its data, so with that
         policy each coordinate gets its own copy, reset (:attr:`kernel_state`); a kernel
         without state reads one shared copy (the loop then uses the first item only).
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple
         """
         kern = self.kernel()
         if not self.kernel_state:
@@ -218,34 +199,13 @@ class FuzzyGainTuner(Part):
         return tuple(out)
 
     def functions(self) -> dict[str, Callable[..., Any]]:
-        """``tuner_features`` and ``tuner_kernel``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
+        """``tuner_features`` (:func:`fuzzy_inputs`) and ``tuner_kernel`` (the FIS)."""
         return {"tuner_features": fuzzy_inputs, "tuner_kernel": self.kernel().fn}
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller.tuner",
                 controller: Controller | None = None) -> dict[str, Any]:
-        """The ``[controller.tuner]`` table with defaults filled in.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table (``type`` included).
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-        controller : Controller, optional
-            The tuned controller (its λ is the default ``lambda``).
-
-        Returns
-        -------
-        dict
-        """
+        """The table with defaults filled in (``lambda`` left to :meth:`from_config`)."""
         out = {**cls.defaults, **cfg, "type": cls.type_name}
         cls.from_config(out, n, prefix, controller=controller)
         return out

@@ -22,6 +22,7 @@ from typing import Any
 
 from uvms.errors import ConfigError
 from uvms.validation import (
+    check_choice,
     check_nonnegative,
     check_positive,
     check_real,
@@ -257,14 +258,9 @@ class UVMSDescription:
             if len(set(act)) != len(act):
                 raise ConfigError("active", f"duplicate coordinates in {act}")
             _set(self, "active", act)
-        if self.energy not in ENERGY_CHOICES:
-            raise ConfigError("energy", f"unknown choice {self.energy!r}",
-                              ", ".join(ENERGY_CHOICES))
-        if self.restoring not in RESTORING_CHOICES:
-            raise ConfigError("restoring", f"unknown choice {self.restoring!r}",
-                              ", ".join(RESTORING_CHOICES))
-        if self.euler not in EULER_AXES:
-            raise ConfigError("euler", f"unknown choice {self.euler!r}", ", ".join(EULER_AXES))
+        check_choice("energy", self.energy, ENERGY_CHOICES)
+        check_choice("restoring", self.restoring, RESTORING_CHOICES)
+        check_choice("euler", self.euler, tuple(EULER_AXES))
         _set(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
         _set(self, "g", check_nonnegative("g", self.g, "m/s^2"))
         if (isinstance(self.gauss_points, bool) or not isinstance(self.gauss_points, int)

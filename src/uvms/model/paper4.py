@@ -15,7 +15,7 @@ from typing import Any
 from uvms.errors import ConfigError
 from uvms.model.description import ENERGY_CHOICES, RESTORING_CHOICES
 from uvms.model.model import Model, get_structure
-from uvms.validation import check_nonnegative, check_positive, check_vector
+from uvms.validation import check_choice, check_nonnegative, check_positive, check_vector
 
 #: Modules whose code the 4-DOF derivation runs (beyond
 #: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
@@ -73,12 +73,8 @@ class Paper4DOFParams:
     restoring: str = "full"
 
     def __post_init__(self) -> None:
-        if self.energy not in ENERGY_CHOICES:
-            raise ConfigError("energy", f"unknown choice {self.energy!r}",
-                              ", ".join(ENERGY_CHOICES))
-        if self.restoring not in RESTORING_CHOICES:
-            raise ConfigError("restoring", f"unknown choice {self.restoring!r}",
-                              ", ".join(RESTORING_CHOICES))
+        check_choice("energy", self.energy, ENERGY_CHOICES)
+        check_choice("restoring", self.restoring, RESTORING_CHOICES)
         set_ = object.__setattr__
         set_(self, "m_v", check_positive("m_v", self.m_v, "kg"))
         set_(self, "m_l", check_positive("m_l", self.m_l, "kg"))

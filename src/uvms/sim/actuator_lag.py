@@ -18,15 +18,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 
-from uvms.control.base import per_dof
-from uvms.parts import BuildContext, Layout, Part, check_keys
-from uvms.sim.actuators import ACTUATORS
+from uvms.parts import BuildContext, Layout, PerDof
+from uvms.sim.actuators import ACTUATORS, Actuator
 
 __all__ = ["FirstOrderLag", "lag_commit", "lag_output"]
 
@@ -49,7 +47,7 @@ def lag_commit(ap, as_, tau, L):
 
 @ACTUATORS.register
 @dataclasses.dataclass(frozen=True)
-class FirstOrderLag(Part):
+class FirstOrderLag(Actuator):
     """First-order lag ``T τ̇_a = τ − τ_a`` per coordinate, starting from ``τ_a(0) = 0``.
 
     Parameters
@@ -58,80 +56,16 @@ class FirstOrderLag(Part):
         ``T`` per coordinate [s], > 0.
     """
 
-    kind: ClassVar[str] = "actuator"
     type_name: ClassVar[str] = "first-order"
-    keys: ClassVar[tuple[str, ...]] = ("time_constant",)
-    defaults: ClassVar[dict[str, Any]] = {"time_constant": 0.05}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        "time_constant": PerDof("time_constant", 0.05, "positive")}
     layout: ClassVar[Layout] = Layout(applied=lambda n: n)
+    output: ClassVar[Any] = lag_output
+    commit: ClassVar[Any] = lag_commit
 
     time_constant: tuple[float, ...] = ()
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """``(1 / T,)``.
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(1 / T,)``: the lag's rate per coordinate."""
         T = np.broadcast_to(np.asarray(self.time_constant, dtype=np.float64), (ctx.n,))
         return (np.ascontiguousarray(1.0 / T),)
-
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``actuator_output`` and ``actuator_commit``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
-        return {"actuator_output": lag_output, "actuator_commit": lag_commit}
-
-    @classmethod
-    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        """``time_constant`` as given (a number or a list of ``n``).
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        dict
-        """
-        check_keys(cfg, ("type", *cls.keys), prefix)
-        value = cfg.get("time_constant", cls.defaults["time_constant"])
-        vals = per_dof(f"{prefix}.time_constant", value, n, positive=True)
-        return {"type": cls.type_name,
-                "time_constant": list(vals) if isinstance(value, list) else vals[0]}
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "actuator") -> FirstOrderLag:
-        """From ``{type = "first-order", time_constant = T}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        FirstOrderLag
-        """
-        check_keys(cfg, ("type", *cls.keys), prefix)
-        return cls(time_constant=per_dof(
-            f"{prefix}.time_constant", cfg.get("time_constant", cls.defaults["time_constant"]),
-            n, positive=True))

@@ -12,15 +12,21 @@ Compiled signatures::
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numba as nb
-import numpy as np
 
-from uvms.parts import BuildContext, Part, Registry, check_keys
+from uvms.parts import Part, Registry
 
-__all__ = ["ACTUATORS", "IdealActuator", "ideal_commit", "ideal_output"]
+__all__ = ["Actuator", "ACTUATORS", "IdealActuator", "ideal_commit", "ideal_output"]
+
+class Actuator(Part):
+    """Base class of the actuators: ``output`` and ``commit`` are their compiled stages."""
+
+    kind: ClassVar[str] = "actuator"
+    stages: ClassVar[dict[str, str]] = {"actuator_output": "output",
+                                        "actuator_commit": "commit"}
+
 
 #: Registry of ``actuator.type`` names.
 ACTUATORS: Registry = Registry("actuator", "actuator.type")
@@ -41,52 +47,9 @@ def ideal_commit(ap, as_, tau, L):
 
 @ACTUATORS.register
 @dataclasses.dataclass(frozen=True)
-class IdealActuator(Part):
+class IdealActuator(Actuator):
     """The applied torque equals the commanded one."""
 
-    kind: ClassVar[str] = "actuator"
     type_name: ClassVar[str] = "ideal"
-
-    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """No parameters (one placeholder array).
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
-        return (np.zeros(1),)
-
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``actuator_output`` and ``actuator_commit``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
-        return {"actuator_output": ideal_output, "actuator_commit": ideal_commit}
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "actuator") -> IdealActuator:
-        """From ``{type = "ideal"}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        IdealActuator
-        """
-        check_keys(cfg, ("type",), prefix)
-        return cls()
+    output: ClassVar[Any] = ideal_output
+    commit: ClassVar[Any] = ideal_commit

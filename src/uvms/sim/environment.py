@@ -12,16 +12,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 
-from uvms.control.base import per_dof
-from uvms.parts import BuildContext, Part, Registry, check_keys
+from uvms.parts import BuildContext, Part, PerDof, Registry
 
-__all__ = ["ENVIRONMENTS", "NoEnvironment", "SineDisturbance", "no_force", "sine_force"]
+__all__ = ["Environment", "ENVIRONMENTS", "NoEnvironment", "SineDisturbance", "no_force", "sine_force"]
+
+class Environment(Part):
+    """Base class of the environment parts: ``force`` is the compiled ``environment_force``."""
+
+    kind: ClassVar[str] = "environment"
+    stages: ClassVar[dict[str, str]] = {"environment_force": "force"}
+
 
 #: Registry of ``disturbance.type`` names.
 ENVIRONMENTS: Registry = Registry("disturbance", "disturbance.type")
@@ -44,80 +49,16 @@ def sine_force(ep, es, t, q, qd, tau):
 
 @ENVIRONMENTS.register
 @dataclasses.dataclass(frozen=True)
-class NoEnvironment(Part):
+class NoEnvironment(Environment):
     """No disturbance."""
 
-    kind: ClassVar[str] = "environment"
     type_name: ClassVar[str] = "none"
-
-    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """No parameters (one placeholder array).
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
-        return (np.zeros(1),)
-
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``environment_force``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
-        return {"environment_force": no_force}
-
-    @classmethod
-    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        """``{type = "none"}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        dict
-        """
-        check_keys(cfg, ("type",), prefix)
-        return {"type": "none"}
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "disturbance") -> NoEnvironment:
-        """From ``{type = "none"}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        NoEnvironment
-        """
-        check_keys(cfg, ("type",), prefix)
-        return cls()
+    force: ClassVar[Any] = no_force
 
 
 @ENVIRONMENTS.register
 @dataclasses.dataclass(frozen=True)
-class SineDisturbance(Part):
+class SineDisturbance(Environment):
     """``Q_d,i(t) = amplitude_i sin(2π frequency_i t + phase_i)`` (Eq. 36).
 
     Parameters
@@ -125,102 +66,27 @@ class SineDisturbance(Part):
     amplitude : tuple of float
         ``a_i`` [N or N m] (Eq. 36: 1).
     frequency : tuple of float
-        ``f_i`` [Hz] (Eq. 36: 4, i.e. ``sin(8πt)``).
+        ``f_i`` [Hz], ≥ 0 (Eq. 36: 4, i.e. ``sin(8πt)``).
     phase : tuple of float
         ``ϕ_i`` [rad].
     """
 
-    kind: ClassVar[str] = "environment"
     type_name: ClassVar[str] = "sine"
-    keys: ClassVar[tuple[str, ...]] = ("amplitude", "frequency", "phase")
-    defaults: ClassVar[dict[str, Any]] = {"amplitude": 1.0, "frequency": 4.0, "phase": 0.0}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        "amplitude": PerDof("amplitude", 1.0), "frequency": PerDof("frequency", 4.0, "nonnegative"),
+        "phase": PerDof("phase", 0.0)}
+
+    force: ClassVar[Any] = sine_force
 
     amplitude: tuple[float, ...] = ()
     frequency: tuple[float, ...] = ()
     phase: tuple[float, ...] = ()
 
-    def rows(self) -> np.ndarray:
-        """Rows ``(a, f, ϕ)`` per coordinate.
-
-        Returns
-        -------
-        numpy.ndarray (n, 3)
-        """
-        return np.ascontiguousarray(np.stack([np.asarray(self.amplitude, float),
+    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
+        """``(rows (a, f, ϕ) per coordinate, [whether any amplitude is non-zero])``."""
+        rows = np.ascontiguousarray(np.stack([np.asarray(self.amplitude, float),
                                               np.asarray(self.frequency, float),
                                               np.asarray(self.phase, float)], axis=1))
-
-    def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """``(rows (n, 3), [any amplitude non-zero])``.
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
-        rows = self.rows()
         if rows.shape != (ctx.n, 3):
             raise ValueError(f"disturbance must have {ctx.n} rows, got {rows.shape[0]}")
         return (rows, np.array([1.0 if np.any(rows[:, 0] != 0.0) else 0.0]))
-
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``environment_force``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
-        return {"environment_force": sine_force}
-
-    @classmethod
-    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        """Each key a number if it is one value for every coordinate, else a list.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        dict
-        """
-        check_keys(cfg, ("type", *cls.keys), prefix)
-        out: dict[str, Any] = {"type": cls.type_name}
-        for key, default in cls.defaults.items():
-            vals = per_dof(f"{prefix}.{key}", cfg.get(key, default), n,
-                           nonnegative=key == "frequency")
-            out[key] = vals[0] if len(set(vals)) == 1 and not isinstance(cfg.get(key), list) \
-                else list(vals)
-        return out
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "disturbance") -> SineDisturbance:
-        """From ``{type = "sine", amplitude = ..., frequency = ..., phase = ...}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        SineDisturbance
-        """
-        check_keys(cfg, ("type", *cls.keys), prefix)
-        return cls(**{k: per_dof(f"{prefix}.{k}", cfg.get(k, d), n,
-                                 nonnegative=k == "frequency")
-                      for k, d in cls.defaults.items()})

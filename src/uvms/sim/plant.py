@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.model import NOMINAL_KINDS, entry_of
+from uvms.model import NOMINAL_KINDS, entry_of, model_entry
 from uvms.parts import BuildContext, Part
 from uvms.sim.expr import STACK, compile_expression, pack_schedules
 
@@ -63,28 +63,13 @@ class Plant(Part):
         return tuple(self.model.names)
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """``(p, schedule index, bounds, ops, constants, scratch stack)``.
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(p, schedule index, bounds, ops, constants, scratch stack)`` (:mod:`uvms.sim.expr`)."""
         sidx, sb, sops, sconst = pack_schedules(list(self._programs))  # type: ignore[attr-defined]
         p_work = np.array(self.model.p, dtype=np.float64)
         return (p_work, sidx, sb, sops, sconst, np.empty(STACK))
 
     def functions(self) -> dict[str, Callable[..., Any]]:
-        """The model's kernels (the loop itself evaluates the schedules packed by :meth:`pack`).
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
+        """The model's kernels (the loop itself evaluates the schedules packed by :meth:`pack`)."""
         k = self.model.kernels
         return {"forward_dynamics": k.forward_dynamics,
                 "mass_matrix": k.mass_matrix, "coriolis": k.coriolis, "drag": k.drag,
@@ -116,22 +101,6 @@ class Plant(Part):
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "plant") -> Plant:
-        """Not used: the runner builds the plant through :data:`uvms.model.MODELS`.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The ``[plant]`` table.
-        n : int
-            Unused.
-        prefix : str
-            Unused.
-
-        Returns
-        -------
-        Plant
-        """
-        from uvms.model import model_entry
-
-        entry = model_entry(cfg.get("model"))
+        """The plant of a ``[plant]`` table, its model built by :data:`uvms.model.MODELS`."""
+        entry = model_entry(cfg.get("model"), f"{prefix}.model")
         return cls(model=entry.build(cfg), schedules=dict(cfg.get("schedule", {})))

@@ -18,9 +18,8 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import per_dof
 from uvms.errors import ConfigError
-from uvms.parts import BuildContext, Part, Registry, check_keys
+from uvms.parts import BuildContext, Part, PerDof, Registry
 
 __all__ = ["REFERENCES", "PAPER_REFERENCE", "ComponentsReference", "PaperReference",
            "RowsReference", "reference_eval", "reference_rows"]
@@ -82,73 +81,25 @@ class _Rows(Part):
         raise NotImplementedError
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """``(rows,)``.
-
-        Parameters
-        ----------
-        ctx : BuildContext
-            The run.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-        """
+        """``(rows,)``, checked to have one row per coordinate."""
         rows = np.ascontiguousarray(self.rows(ctx.names), dtype=np.float64)
         if rows.shape != (ctx.n, 6):
             raise ConfigError("reference", f"must have shape ({ctx.n}, 6), got {rows.shape}")
         return (rows,)
 
-    def functions(self) -> dict[str, Callable[..., Any]]:
-        """``reference_eval``.
-
-        Returns
-        -------
-        dict of str to numba dispatcher
-        """
+    def functions(self) -> dict[str, Callable[..., Any]]:  # noqa: D102 - see Part
         return {"reference_eval": reference_eval}
 
 
 @REFERENCES.register
 @dataclasses.dataclass(frozen=True)
 class PaperReference(_Rows):
-    """The paper's references by coordinate name (Eq. 33, READING.md §2)."""
+    """The paper's references by coordinate name (Eq. 33, READING.md §2); others held at 0."""
 
     type_name: ClassVar[str] = "paper"
 
-    def rows(self, names: Sequence[str]) -> np.ndarray:
-        """Rows of :data:`PAPER_REFERENCE`; zeros for other coordinates.
-
-        Parameters
-        ----------
-        names : sequence of str
-            Coordinate names.
-
-        Returns
-        -------
-        numpy.ndarray
-        """
+    def rows(self, names: Sequence[str]) -> np.ndarray:  # noqa: D102 - see _Rows
         return np.array([PAPER_REFERENCE.get(nm, (0.0,) * 6) for nm in names], dtype=float)
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "reference") -> PaperReference:
-        """From ``{type = "paper"}``.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        PaperReference
-        """
-        check_keys(cfg, ("type",), prefix)
-        return cls()
 
 
 @REFERENCES.register
@@ -159,12 +110,12 @@ class ComponentsReference(_Rows):
     Parameters
     ----------
     offset, amplitude, omega, phase, rise, rise_time : tuple of float
-        One value per coordinate [m or rad, m or rad, rad/s, rad, m or rad, s].
+        One value per coordinate [m or rad, m or rad, rad/s, rad, m or rad, s];
+        ``rise_time <= 0`` drops the exponential term.
     """
 
     type_name: ClassVar[str] = "components"
-    keys: ClassVar[tuple[str, ...]] = tuple(COMPONENTS)
-    defaults: ClassVar[dict[str, Any]] = {}
+    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v) for k, v in COMPONENTS.items()}
 
     offset: tuple[float, ...] = ()
     amplitude: tuple[float, ...] = ()
@@ -173,65 +124,15 @@ class ComponentsReference(_Rows):
     rise: tuple[float, ...] = ()
     rise_time: tuple[float, ...] = ()
 
-    def rows(self, names: Sequence[str]) -> np.ndarray:
-        """Rows from the components.
-
-        Parameters
-        ----------
-        names : sequence of str
-            Coordinate names.
-
-        Returns
-        -------
-        numpy.ndarray
-        """
+    def rows(self, names: Sequence[str]) -> np.ndarray:  # noqa: D102 - see _Rows
         cols = [getattr(self, c) for c in COMPONENTS]
         return np.array([[col[i] for col in cols] for i in range(len(names))], dtype=float)
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        """Every component as a list of ``n`` numbers.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        dict
-        """
-        check_keys(cfg, ("type", *COMPONENTS), prefix)
-        out: dict[str, Any] = {"type": cls.type_name}
-        for key, default in COMPONENTS.items():
-            out[key] = list(per_dof(f"{prefix}.{key}", cfg.get(key, default), n))
-        return out
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "reference") -> ComponentsReference:
-        """From a ``{type = "components", ...}`` table.
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        ComponentsReference
-        """
-        check_keys(cfg, ("type", *COMPONENTS), prefix)
-        return cls(**{k: per_dof(f"{prefix}.{k}", cfg.get(k, d), n)
-                      for k, d in COMPONENTS.items()})
+        """Every component as a list of ``n`` numbers (see :meth:`uvms.parts.Part.resolve`)."""
+        out = super().resolve(cfg, n, prefix)
+        return {k: (v if k == "type" or isinstance(v, list) else [v] * n) for k, v in out.items()}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -248,39 +149,8 @@ class RowsReference(_Rows):
 
     table: Any = None
 
-    def rows(self, names: Sequence[str]) -> np.ndarray:
-        """The given rows.
-
-        Parameters
-        ----------
-        names : sequence of str
-            Coordinate names (only their number is checked).
-
-        Returns
-        -------
-        numpy.ndarray
-        """
+    def rows(self, names: Sequence[str]) -> np.ndarray:  # noqa: D102 - see _Rows
         return np.asarray(self.table, dtype=np.float64)
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int,
-                    prefix: str = "reference") -> RowsReference:
-        """From ``{rows = [[c, A, ω, ϕ, B, T], ...]}`` (not a scenario type).
-
-        Parameters
-        ----------
-        cfg : mapping
-            The table.
-        n : int
-            Number of coordinates.
-        prefix : str
-            Dotted table name.
-
-        Returns
-        -------
-        RowsReference
-        """
-        return cls(table=cfg["rows"])
 
 
 def reference_rows(ref: Mapping[str, Any], names: Sequence[str]) -> np.ndarray:
