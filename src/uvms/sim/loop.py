@@ -141,6 +141,7 @@ def run_chunk(k0, k1, clock, x, plant, p_nom, reference, sensor, tuner, controll
     rp, _rs = reference
     sp, ss = sensor
     tp, ts, td = tuner
+    td0 = td[0]  # bound once: taking it from the tuple at every call counts references
     cp, cs = controller
     rec_t, rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_kf = rec
     p, sidx, sb, sops, sconst, stack = plant[0]
@@ -185,7 +186,7 @@ def run_chunk(k0, k1, clock, x, plant, p_nom, reference, sensor, tuner, controll
             tuner_features(tp, ts, k, t, L, qm, qdm, qr, qdr, xin)
             for i in range(n):
                 if TUNER_SHARED:
-                    kf[i] = tuner_kernel(td[0], xin[i])
+                    kf[i] = tuner_kernel(td0, xin[i])
                 else:
                     kf[i] = tuner_kernel(td[i], xin[i])
                 gain[i] = kf[i]
