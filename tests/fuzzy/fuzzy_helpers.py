@@ -264,3 +264,30 @@ def exact_maxima(pieces) -> tuple[float, float, float]:
         u = sorted(set(pts))
         mom = sum(u) / len(u)
     return float(min(allx)), float(max(allx)), float(mom)
+
+
+def rule_strengths(fis, x, mu) -> list[float]:
+    """Firing strength of every rule at input ``x`` (clipped to the input ranges).
+
+    ``mu(term, value) -> float`` evaluates one membership: the tests pass either the
+    package's own term or a formula written in the test, so the connectives here are the
+    only shared part (min/prod AND, max/probor OR, NOT as ``1 - mu``, rule weights).
+    """
+    out = []
+    for r in fis.rules:
+        vals = []
+        for name, tname, neg in r.antecedent:
+            i = fis.input_index(name)
+            v = fis.inputs[i]
+            m = mu(v.terms[v.term_index(tname)], min(max(float(x[i]), v.low), v.high))
+            vals.append(1.0 - m if neg else m)
+        if r.connective == "and":
+            acc = 1.0
+            for m in vals:
+                acc = acc * m if fis.and_method == "prod" else min(acc, m)
+        else:
+            acc = 0.0
+            for m in vals:
+                acc = acc + m - acc * m if fis.or_method == "probor" else max(acc, m)
+        out.append(acc * r.weight)
+    return out

@@ -9,7 +9,8 @@ import pytest
 from scipy import integrate
 from scipy.stats import norm
 
-from fuzzy_helpers import exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis
+from fuzzy_helpers import (exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis,
+                           rule_strengths)
 from uvms.fuzzy import FIS, Rule, Term, Variable, paper_fis
 
 # an input whose term "ramp" has membership equal to x on [0, 1]
@@ -172,26 +173,8 @@ def test_curved_terms_against_scipy_quad(seed):
 
 
 def _fire(fis: FIS, x) -> list[float]:
-    """Rule firing strengths computed directly with NumPy (independent of the kernel)."""
-    out = []
-    for r in fis.rules:
-        vals = []
-        for name, tname, neg in r.antecedent:
-            i = fis.input_index(name)
-            v = fis.inputs[i]
-            xv = min(max(x[i], v.low), v.high)
-            m = float(next(t for t in v.terms if t.name == tname)(np.array([xv]))[0])
-            vals.append(1 - m if neg else m)
-        if r.connective == "and":
-            acc = 1.0
-            for m in vals:
-                acc = acc * m if fis.and_method == "prod" else min(acc, m)
-        else:
-            acc = 0.0
-            for m in vals:
-                acc = acc + m - acc * m if fis.or_method == "probor" else max(acc, m)
-        out.append(acc * r.weight)
-    return out
+    """Rule firing strengths, each membership by the term itself on a one-point array."""
+    return rule_strengths(fis, x, lambda t, xv: float(t(np.array([xv]))[0]))
 
 
 def test_centre_average_eq32():

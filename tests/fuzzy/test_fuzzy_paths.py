@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from fuzzy_helpers import exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis, sk_eval, skfuzzy_twin
+from fuzzy_helpers import (exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis,
+                           rule_strengths, sk_eval, skfuzzy_twin)
 from uvms.errors import ConfigError
 from uvms.fuzzy import FIS, NoFireError, Rule, Term, Variable, paper_fis
 
@@ -80,26 +81,8 @@ def _mu(kind: str, p: tuple[float, ...], x: float) -> float:
 
 
 def _firing(fis: FIS, x) -> list[float]:
-    """Firing strength of every rule at input ``x`` (clipped to the input ranges)."""
-    out = []
-    for r in fis.rules:
-        vals = []
-        for name, tname, neg in r.antecedent:
-            i = fis.input_index(name)
-            v = fis.inputs[i]
-            t = v.terms[v.term_index(tname)]
-            m = _mu(t.kind, t.params, min(max(float(x[i]), v.low), v.high))
-            vals.append(1.0 - m if neg else m)
-        if r.connective == "and":
-            acc = 1.0
-            for m in vals:
-                acc = acc * m if fis.and_method == "prod" else min(acc, m)
-        else:
-            acc = 0.0
-            for m in vals:
-                acc = acc + m - acc * m if fis.or_method == "probor" else max(acc, m)
-        out.append(acc * r.weight)
-    return out
+    """Firing strength of every rule at input ``x``, memberships by the formulas above."""
+    return rule_strengths(fis, x, lambda t, xv: _mu(t.kind, t.params, xv))
 
 
 def _aggregated(fis: FIS, x):
