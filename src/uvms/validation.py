@@ -7,7 +7,8 @@ parameter object in the package reports bad input the same way.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import numbers
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,32 @@ import numpy as np
 from uvms.errors import ConfigError
 
 __all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
-           "per_dof", "check_choice"]
+           "per_dof", "check_choice", "type_name"]
+
+
+def type_name(value: object) -> str:
+    """How a value's type reads in an error message: "a string", "a table", "a list"...
+
+    Parameters
+    ----------
+    value : object
+        Any value of a parsed scenario.
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, numbers.Real):
+        return "a number"
+    return f"a {type(value).__name__}"
 
 
 def check_real(field: str, value: object) -> float:
@@ -33,12 +59,10 @@ def check_real(field: str, value: object) -> float:
     float
         The value as a float.
     """
-    if isinstance(value, bool):
-        raise ConfigError(field, f"must be a number, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(field, f"must be a number, got {value!r}") from None
+    # TOML's types are the contract: a string is not a number, even one that reads as one.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(field, f"must be a number, got {type_name(value)} {value!r}")
+    x = float(value)
     if not math.isfinite(x):
         raise ConfigError(field, f"must be finite, got {value!r}")
     return x

@@ -81,7 +81,7 @@ def test_run_loads_the_scenario_once_and_runs_that(tmp_path, monkeypatch):
     (["run", "no-such-scenario"],
      ["scenario: no shipped scenario or file named 'no-such-scenario' (allowed: paper-fig10, "]),
     (["run", "paper-fig10", "--set", "duration"], ["--set: expected KEY=VALUE, got 'duration'"]),
-    (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number, got 'abc'"]),
+    (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number, got a string 'abc'"]),
     (["run", "paper-fig10", "--set", "duration=-1"],
      ["duration: out of range, got -1 (allowed: (0, "]),
     (["run", "paper-fig10", "--set", "controller.wobble=1"],

@@ -204,7 +204,12 @@ def prepare_out_dir(out_dir: str | os.PathLike[str], option: str = "--out") -> P
     ConfigError
         Naming ``option``, if the folder cannot be created or written to.
     """
+    if not str(os.fspath(out_dir)).strip():
+        # Path("") is the current folder: an empty --out would scatter files there.
+        raise ConfigError(option, "empty path", "a folder path")
     path = Path(out_dir)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(option, f"{str(path)!r} exists and is not a directory")
     try:
         path.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".uvms-probe.", dir=path)

@@ -4,6 +4,11 @@
   prints each output as ``name = value``.
 - ``uvms fuzzy plot FILE|paper --out DIR`` writes the membership functions of every
   variable and the control surface (two inputs) as PNG and SVG (the paper's Figs. 5-7).
+
+Counts are bounded and checked before anything is allocated or created:
+``--n-samples`` 2..10**6 (:data:`uvms.fuzzy.model.N_SAMPLES_MAX`), ``--resolution``
+2..2001 per axis (:data:`uvms.fuzzy.plots.RESOLUTION_MAX`).  They are read here rather
+than by argparse so that a bad value is the usual one-line error.
 """
 
 from __future__ import annotations
@@ -12,17 +17,45 @@ import argparse
 import math
 
 from uvms.errors import ConfigError
-from uvms.fuzzy.model import DEFUZZIFIERS, MODES, NO_FIRE
+from uvms.fuzzy.model import DEFUZZIFIERS, MODES, N_SAMPLES_MAX, NO_FIRE
+from uvms.fuzzy.plots import RESOLUTION_MAX
+
+
+def _count(option: str, text: str | None, low: int, high: int) -> int | None:
+    """``text`` as an integer in ``low..high`` (``1e3`` is accepted as 1000)."""
+    if text is None:
+        return None
+    allowed = f"integer {low}..{high}"
+    t = text.strip()
+    shown = repr(t) if len(t) <= 30 else repr(t[:27]) + "..."
+    value: float | int
+    if t.lstrip("+-").isdigit() and t.isascii():
+        if len(t.lstrip("+-")) > 18:
+            raise ConfigError(option, f"{shown} is too large", allowed)
+        value = int(t)
+    else:
+        try:
+            value = float(t)
+        except ValueError:
+            raise ConfigError(option, f"not an integer: {shown}", allowed) from None
+        if not math.isfinite(value) or value != int(value):
+            raise ConfigError(option, f"not an integer: {shown}", allowed)
+    if not low <= value <= high:
+        raise ConfigError(option, f"{shown} is out of range", allowed)
+    return int(value)
 
 
 def _load(args: argparse.Namespace):  # noqa: ANN202
     from uvms.fuzzy.io import load_fis
 
     options = {}
-    for key in ("defuzzifier", "mode", "n_samples", "no_fire"):
+    for key in ("defuzzifier", "mode", "no_fire"):
         value = getattr(args, key, None)
         if value is not None:
             options[key] = value
+    n = _count("--n-samples", args.n_samples, 2, N_SAMPLES_MAX)
+    if n is not None:
+        options["n_samples"] = n
     return load_fis(args.fis, **options)
 
 
@@ -57,12 +90,15 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from uvms.fuzzy.plots import plot_fis
+    from uvms.analysis.io import prepare_out_dir
+    from uvms.fuzzy.plots import check_out_dir, plot_fis
 
+    # everything is checked before the output folder is created
+    resolution = _count("--resolution", args.resolution, 2, RESOLUTION_MAX)
+    check_out_dir(args.out, "--out")
     fis = _load(args)
-    if args.resolution < 2:
-        raise ConfigError("--resolution", f"got {args.resolution}", "integer >= 2")
-    for p in plot_fis(fis, args.out, resolution=args.resolution):
+    out = prepare_out_dir(args.out, "--out")
+    for p in plot_fis(fis, out, resolution=resolution):
         print(p)
     return 0
 
@@ -71,7 +107,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("fis", metavar="FILE", help="'paper' or a .fis / .fll file")
     p.add_argument("--defuzzifier", choices=DEFUZZIFIERS, help="override the file's defuzzifier")
     p.add_argument("--mode", choices=MODES, help="exact (default), matlab or skfuzzy sampling")
-    p.add_argument("--n-samples", dest="n_samples", type=int, help="samples of the matlab/skfuzzy modes")
+    p.add_argument("--n-samples", dest="n_samples", metavar="N",
+                   help=f"samples of the matlab/skfuzzy modes (integer 2..{N_SAMPLES_MAX})")
     p.add_argument("--no-fire", dest="no_fire", choices=NO_FIRE, help="policy when no rule fires")
 
 
@@ -88,6 +125,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     pl = sub.add_parser("plot", help="membership functions and control surface (PNG and SVG)")
     _common(pl)
-    pl.add_argument("--out", required=True, help="output folder")
-    pl.add_argument("--resolution", type=int, default=81, help="surface grid points per axis")
+    pl.add_argument("--out", required=True, help="output folder (created if missing; not an existing file)")
+    pl.add_argument("--resolution", default="81", metavar="N",
+                    help=f"surface grid points per axis (integer 2..{RESOLUTION_MAX}, default 81)")
     pl.set_defaults(func=_cmd_plot)

@@ -30,7 +30,7 @@ import numpy as np
 
 from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry, check_keys
-from uvms.validation import check_range, per_dof
+from uvms.validation import check_range, per_dof, type_name
 
 __all__ = ["REGISTRY", "Controller", "PerDof", "as_array", "check_keys", "check_period", "per_dof",
            "register", "resolve_mbar"]
@@ -222,14 +222,25 @@ def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...
             raise ConfigError(field, f"unknown value {value!r}",
                               "'model', a number, a list of n numbers or an n x n matrix")
         return "model"
-    if isinstance(value, (list, tuple, np.ndarray)) and len(value) and isinstance(
-            value[0], (list, tuple, np.ndarray)):
+    if isinstance(value, (list, tuple, np.ndarray)) and any(
+            isinstance(row, (list, tuple, np.ndarray)) for row in value):
         rows = []
         if len(value) != n:
             raise ConfigError(field, f"matrix must have {n} rows, got {len(value)}")
         for i, row in enumerate(value):
+            if not isinstance(row, (list, tuple, np.ndarray)):
+                raise ConfigError(f"{field}[{i}]", f"must be a row of {n} numbers, got "
+                                  f"{type_name(row)} {row!r}", "an n x n matrix")
             rows.append(per_dof(f"{field}[{i}]", list(row), n))
         mat = np.array(rows)
+        # Eq. 30 asks for a positive definite estimate of M: a constant M̄ that is not
+        # symmetric positive definite makes the time-delay estimate diverge or meaningless.
+        if not np.allclose(mat, mat.T, rtol=1e-12, atol=0.0):
+            raise ConfigError(field, "matrix must be symmetric", "a symmetric positive definite "
+                              "n x n matrix")
+        if np.min(np.linalg.eigvalsh(0.5 * (mat + mat.T))) <= 0.0:
+            raise ConfigError(field, "matrix must be positive definite (an eigenvalue is <= 0)",
+                              "a symmetric positive definite n x n matrix")
     else:
         diag = per_dof(field, value, n, positive=True)
         mat = np.diag(diag)

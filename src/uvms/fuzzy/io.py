@@ -28,7 +28,7 @@ from typing import Any
 
 from uvms.errors import ConfigError, FileFormatError
 from uvms.fileio import write_text_atomic
-from uvms.fuzzy.model import FIS, Rule, Variable
+from uvms.fuzzy.model import FIS, MODES, N_SAMPLES_MAX, NO_FIRE, Rule, Variable
 from uvms.fuzzy.terms import Term
 
 # ----------------------------------------------------------------- mappings
@@ -95,17 +95,46 @@ def load_fis(path_or_name: str | os.PathLike, **options: Any) -> FIS:
         fis = parse_fis(text, "paper.fis")
     else:
         path = Path(path_or_name)
+        if not str(path_or_name):
+            raise ConfigError("fis file", "empty path", "'paper' or a .fis/.fll path")
         if not path.is_file():
             raise ConfigError("fis file", f"no such file {str(path)!r}", "'paper' or a .fis/.fll path")
-        text = path.read_text(encoding="utf-8")
         suffix = path.suffix.lower()
-        if suffix == ".fis":
-            fis = parse_fis(text, str(path))
-        elif suffix == ".fll":
-            fis = parse_fll(text, str(path))
-        else:
+        if suffix not in (".fis", ".fll"):
             raise ConfigError("fis file", f"unknown extension {suffix!r}", ".fis, .fll")
+        shown = str(path) if str(path).isprintable() else repr(str(path))
+        text = read_text_file(path, shown)
+        fis = parse_fis(text, shown) if suffix == ".fis" else parse_fll(text, shown)
     return fis.replace(**options) if options else fis
+
+
+def read_text_file(path: str | os.PathLike, shown: str | None = None) -> str:
+    """The UTF-8 text of ``path`` (a leading byte-order mark is dropped).
+
+    Raises
+    ------
+    FileFormatError
+        If the file is not UTF-8 (with the line of the first bad byte).
+    ConfigError
+        If it cannot be read.
+    """
+    shown = str(path) if shown is None else shown
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise ConfigError("fis file", f"cannot read {shown!r}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise FileFormatError(shown, line, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}; "
+                                           "save the file as UTF-8)") from None
+
+
+def _show(text: str, limit: int = 60) -> str:
+    """``repr(text)`` cut to ``limit`` characters, for echoing file text in a one-line error."""
+    r = repr(text)
+    return r if len(r) <= limit else r[: limit - 4] + "...'"
 
 
 def save_fis(fis: FIS, path: str | os.PathLike) -> Path:
@@ -193,21 +222,51 @@ _RULE = re.compile(r"^([-\d\s.]+),([-\d\s.]+)\(\s*([^)]*)\)\s*:\s*(\d+)\s*$")
 def _unquote(v: str, path: str, line: int) -> str:
     if len(v) >= 2 and v[0] == v[-1] == "'":
         return v[1:-1]
-    raise FileFormatError(path, line, f"expected a quoted string, got {v!r}")
+    raise FileFormatError(path, line, f"expected a quoted string, got {_show(v)}")
 
 
 def _numbers(text: str, path: str, line: int, what: str) -> list[float]:
     try:
         return [float(p) for p in text.replace(",", " ").split()]
     except ValueError:
-        raise FileFormatError(path, line, f"{what}: not a list of numbers: {text!r}") from None
+        raise FileFormatError(path, line, f"{what}: not a list of numbers: {_show(text)}") from None
+
+
+def _one_number(text: str, path: str, line: int, what: str, allow_nan: bool = False) -> float:
+    """Exactly one finite number (or ``nan`` if ``allow_nan``)."""
+    vals = _numbers(text, path, line, what)
+    if len(vals) != 1:
+        got = "nothing" if not vals else f"{len(vals)} numbers"
+        raise FileFormatError(path, line, f"{what}: expected one number, got {got}")
+    x = vals[0]
+    if math.isinf(x) or (math.isnan(x) and not allow_nan):
+        raise FileFormatError(path, line, f"{what}: must be finite, got {_show(text.strip())}")
+    return x
+
+
+#: Largest integer text read from a file (more digits is never a valid count or index).
+_MAX_INT_DIGITS = 18
 
 
 def _int(v: str, path: str, line: int, key: str) -> int:
-    try:
-        return int(v)
-    except ValueError:
-        raise FileFormatError(path, line, f"{key}: expected an integer, got {v!r}") from None
+    t = v.strip()
+    if not re.fullmatch(rf"[+-]?[0-9]{{1,{_MAX_INT_DIGITS}}}", t):
+        if re.fullmatch(r"[+-]?[0-9]+", t):
+            raise FileFormatError(path, line, f"{key}: integer with {len(t.lstrip('+-'))} digits is out of range")
+        raise FileFormatError(path, line, f"{key}: expected an integer, got {_show(v)}")
+    return int(t)
+
+
+def _is_number(digits: str, expected: int) -> bool:
+    """``digits`` (from a ``\\d+`` match) is the decimal text of ``expected``."""
+    return digits.isascii() and len(digits) <= _MAX_INT_DIGITS and int(digits) == expected
+
+
+def _n_samples(v: str, path: str, line: int, key: str) -> int:
+    n = _int(v, path, line, key)
+    if not 2 <= n <= N_SAMPLES_MAX:
+        raise FileFormatError(path, line, f"{key}: {n} samples (allowed: 2..{N_SAMPLES_MAX})")
+    return n
 
 
 def parse_fis(text: str, path: str = "<string>") -> FIS:
@@ -222,7 +281,7 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
             sections.append((m.group(1), no, []))
             continue
         if not sections:
-            raise FileFormatError(path, no, f"text before the first [section]: {line!r}")
+            raise FileFormatError(path, no, f"text before the first [section]: {_show(line)}")
         sections[-1][2].append((no, line))
     if not sections or sections[0][0] != "System":
         raise FileFormatError(path, 1, "a .fis file starts with [System]")
@@ -230,7 +289,7 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
     for no, line in sections[0][2]:
         m = _KV.match(line)
         if not m:
-            raise FileFormatError(path, no, f"expected Key=value, got {line!r}")
+            raise FileFormatError(path, no, f"expected Key=value, got {_show(line)}")
         system[m.group(1)] = (no, m.group(2))
 
     def sys_get(key: str, default: str | None = None) -> tuple[int, str]:
@@ -242,7 +301,7 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
 
     no, typ = sys_get("Type", "'mamdani'")
     if _unquote(typ, path, no).lower() != "mamdani":
-        raise FileFormatError(path, no, f"only Mamdani systems are supported, got Type={typ}")
+        raise FileFormatError(path, no, f"only Mamdani systems are supported, got Type={_show(typ)}")
     opts: dict[str, Any] = {}
     no, v = sys_get("Name", "'fis'")
     opts["name"] = _unquote(v, path, no)
@@ -254,10 +313,10 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
             opts[field] = _unquote(v, path, no)
     if "UVMSSamples" in system:
         no, v = system["UVMSSamples"]
-        opts["n_samples"] = _int(v, path, no, "UVMSSamples")
+        opts["n_samples"] = _n_samples(v, path, no, "UVMSSamples")
     if "UVMSNoFireValue" in system:
         no, v = system["UVMSNoFireValue"]
-        opts["no_fire_value"] = _numbers(v, path, no, "UVMSNoFireValue")[0]
+        opts["no_fire_value"] = _one_number(v, path, no, "UVMSNoFireValue")
     n_in = _int(sys_get("NumInputs")[1], path, sys_get("NumInputs")[0], "NumInputs")
     n_out = _int(sys_get("NumOutputs")[1], path, sys_get("NumOutputs")[0], "NumOutputs")
     n_rules = _int(sys_get("NumRules", "-1")[1], path, sys_get("NumRules", "-1")[0], "NumRules")
@@ -270,14 +329,16 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
         m = re.fullmatch(r"(Input|Output)(\d+)", name)
         if m:
             target = inputs if m.group(1) == "Input" else outputs
-            if int(m.group(2)) != len(target) + 1:
-                raise FileFormatError(path, sec_no, f"[{name}] out of order (expected {m.group(1)}{len(target) + 1})")
+            if not _is_number(m.group(2), len(target) + 1):
+                raise FileFormatError(path, sec_no, f"[{_show(name)[1:-1]}] out of order "
+                                                    f"(expected {m.group(1)}{len(target) + 1})")
             target.append(_fis_variable(lines, path, sec_no))
         elif name == "Rules":
             rule_lines = lines
             rules_no = sec_no
         else:
-            raise FileFormatError(path, sec_no, f"unknown section [{name}]")
+            raise FileFormatError(path, sec_no, f"unknown section [{_show(name)[1:-1]}] "
+                                                "(allowed: System, InputN, OutputN, Rules)")
     if len(inputs) != n_in:
         raise FileFormatError(path, system["NumInputs"][0], f"NumInputs={n_in} but {len(inputs)} [Input] sections")
     if len(outputs) != n_out:
@@ -304,8 +365,8 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
         mm = _MF.match(line)
         if mm:
             idx, tname, mtype, ptxt = mm.groups()
-            if int(idx) != len(terms) + 1:
-                raise FileFormatError(path, no, f"MF{idx} out of order (expected MF{len(terms) + 1})")
+            if not _is_number(idx, len(terms) + 1):
+                raise FileFormatError(path, no, f"MF{_show(idx)[1:-1]} out of order (expected MF{len(terms) + 1})")
             params = _numbers(ptxt, path, no, f"MF{idx}")
             if mtype == "pwlmf":
                 kind, ours = "piecewise_linear", tuple(params)
@@ -318,7 +379,7 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
                     ours_l[dst] = params[src]
                 ours = tuple(ours_l)
             else:
-                raise FileFormatError(path, no, f"unknown membership function type {mtype!r} "
+                raise FileFormatError(path, no, f"unknown membership function type {_show(mtype)} "
                                       f"(allowed: {', '.join(list(_MATLAB_MF) + ['pwlmf'])})")
             try:
                 terms.append(Term(tname, kind, ours))
@@ -327,7 +388,7 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
             continue
         m = _KV.match(line)
         if not m:
-            raise FileFormatError(path, no, f"expected Key=value or MFn='name':'type',[params], got {line!r}")
+            raise FileFormatError(path, no, f"expected Key=value or MFn='name':'type',[params], got {_show(line)}")
         key, v = m.groups()
         if key == "Name":
             name = (no, _unquote(v, path, no))
@@ -339,7 +400,8 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
         elif key == "NumMFs":
             num_mfs = (no, _int(v, path, no, "NumMFs"))
         else:
-            raise FileFormatError(path, no, f"unknown key {key!r} in a variable section")
+            raise FileFormatError(path, no, f"unknown key {_show(key)} in a variable section (allowed: Name, Range, "
+                                            "NumMFs, MFn)")
     if name is None or rng is None:
         raise FileFormatError(path, sec_no, "variable section needs Name and Range")
     if num_mfs is not None and num_mfs[1] != len(terms):
@@ -353,31 +415,41 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
 def _fis_rule(line: str, no: int, path: str, inputs: list[Variable], outputs: list[Variable]) -> Rule:
     m = _RULE.match(line)
     if not m:
-        raise FileFormatError(path, no, f"expected 'in1 in2 ..., out1 ... (weight) : 1|2', got {line!r}")
+        raise FileFormatError(path, no, f"expected 'in1 in2 ..., out1 ... (weight) : 1|2', got {_show(line)}")
+    ins_txt = m.group(1).split()
+    outs_txt = m.group(2).split()
     ins = _numbers(m.group(1), path, no, "rule inputs")
     outs = _numbers(m.group(2), path, no, "rule outputs")
     weight = _numbers(m.group(3), path, no, "rule weight")
-    conn = int(m.group(4))
     if len(ins) != len(inputs):
         raise FileFormatError(path, no, f"rule has {len(ins)} input entries, the system has {len(inputs)} inputs")
     if len(outs) != len(outputs):
         raise FileFormatError(path, no, f"rule has {len(outs)} output entries, the system has {len(outputs)} outputs")
-    if conn not in (1, 2):
-        raise FileFormatError(path, no, f"connective must be 1 (and) or 2 (or), got {conn}")
+    if not _is_number(m.group(4), 1) and not _is_number(m.group(4), 2):
+        raise FileFormatError(path, no, f"connective must be 1 (and) or 2 (or), got {_show(m.group(4))}")
+    conn = int(m.group(4))
     if len(weight) != 1:
         raise FileFormatError(path, no, "rule weight must be one number")
+
+    def index(idx: float) -> int | None:
+        # a whole number within the term count (float text such as "2.0" is accepted)
+        if abs(idx) <= 1e9 and idx == int(idx):  # False for nan and inf
+            return int(idx)
+        return None
+
     ant = []
-    for v, idx in zip(inputs, ins):
-        k = int(idx)
-        if k != idx or abs(k) > len(v.terms):
-            raise FileFormatError(path, no, f"input {v.name!r} has no MF {idx:g} (allowed: -{len(v.terms)}..{len(v.terms)})")
+    for v, idx, txt in zip(inputs, ins, ins_txt):
+        k = index(idx)
+        if k is None or abs(k) > len(v.terms):
+            raise FileFormatError(path, no, f"input {v.name!r} has no MF {_show(txt)[1:-1]} "
+                                            f"(allowed: -{len(v.terms)}..{len(v.terms)})")
         if k:
             ant.append((v.name, v.terms[abs(k) - 1].name, k < 0))
     con = []
-    for v, idx in zip(outputs, outs):
-        k = int(idx)
-        if k != idx or k < 0 or k > len(v.terms):
-            raise FileFormatError(path, no, f"output {v.name!r} has no MF {idx:g} (allowed: 0..{len(v.terms)})")
+    for v, idx, txt in zip(outputs, outs, outs_txt):
+        k = index(idx)
+        if k is None or k < 0 or k > len(v.terms):
+            raise FileFormatError(path, no, f"output {v.name!r} has no MF {_show(txt)[1:-1]} (allowed: 0..{len(v.terms)})")
         if k:
             con.append((v.name, v.terms[k - 1].name))
     try:
@@ -431,10 +503,10 @@ def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], ou
         try:
             weight = float(m.group(2))
         except ValueError:
-            raise FileFormatError(path, no, f"rule weight {m.group(2)!r} is not a number") from None
+            raise FileFormatError(path, no, f"rule weight {_show(m.group(2))} is not a number") from None
     m = re.match(r"^if\s+(.*?)\s+then\s+(.*)$", t)
     if not m:
-        raise FileFormatError(path, no, f"expected 'if ... then ...', got {text!r}")
+        raise FileFormatError(path, no, f"expected 'if ... then ...', got {_show(text)}")
     lhs, rhs = m.groups()
     if "(" in lhs or ")" in lhs:
         raise FileFormatError(path, no, "parenthesised rule antecedents are not supported")
@@ -446,7 +518,8 @@ def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], ou
     for lit in lits:
         mm = _RULE_LIT.match(lit.strip())
         if not mm:
-            raise FileFormatError(path, no, f"cannot read {lit!r} (expected 'variable is [not] term'; hedges are unsupported)")
+            raise FileFormatError(path, no, f"cannot read {_show(lit)} (expected 'variable is [not] term'; "
+                                            "hedges are unsupported)")
         var, neg, term = mm.groups()
         if var not in ins:
             raise FileFormatError(path, no, f"rule names unknown input variable {var!r} (allowed: {', '.join(ins)})")
@@ -457,7 +530,7 @@ def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], ou
     for part in re.split(r"\s+and\s+", rhs):
         mm = _RULE_LIT.match(part.strip())
         if not mm or mm.group(2):
-            raise FileFormatError(path, no, f"cannot read consequent {part!r} (expected 'variable is term')")
+            raise FileFormatError(path, no, f"cannot read consequent {_show(part)} (expected 'variable is term')")
         var, _, term = mm.groups()
         if var not in outs:
             raise FileFormatError(path, no, f"rule names unknown output variable {var!r} (allowed: {', '.join(outs)})")
@@ -487,19 +560,23 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
             for item in line[len("# uvms:"):].split():
                 k, _, v = item.partition("=")
                 if k == "n_samples":
-                    opts[k] = _int(v, path, no, k)
+                    opts[k] = _n_samples(v, path, no, k)
                 elif k == "no_fire_value":
-                    opts[k] = _numbers(v, path, no, k)[0]
+                    opts[k] = _one_number(v, path, no, k)
                 elif k in ("mode", "no_fire"):
+                    allowed = MODES if k == "mode" else NO_FIRE
+                    if v not in allowed:
+                        raise FileFormatError(path, no, f"uvms option {k}={_show(v)} (allowed: {', '.join(allowed)})")
                     opts[k] = v
                 else:
-                    raise FileFormatError(path, no, f"unknown uvms option {k!r}")
+                    raise FileFormatError(path, no, f"unknown uvms option {_show(k)} "
+                                                    "(allowed: mode, n_samples, no_fire, no_fire_value)")
             continue
         if not line or line.startswith("#"):
             continue
         key, sep, value = line.partition(":")
         if not sep:
-            raise FileFormatError(path, no, f"expected 'key: value', got {line!r}")
+            raise FileFormatError(path, no, f"expected 'key: value', got {_show(line)}")
         key = key.strip()
         value = value.strip()
         if key == "Engine":
@@ -507,7 +584,7 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
             current = None
         elif key in ("InputVariable", "OutputVariable"):
             if not re.fullmatch(r"\w+", value):
-                raise FileFormatError(path, no, f"bad variable name {value!r}")
+                raise FileFormatError(path, no, f"bad variable name {_show(value)} (allowed: letters, digits, _)")
             current = {"name": value, "line": no, "terms": [], "kind": key}
             (inputs if key == "InputVariable" else outputs).append(current)
         elif key == "RuleBlock":
@@ -517,7 +594,7 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
         elif current is None:
             if key == "description":
                 continue
-            raise FileFormatError(path, no, f"{key!r} outside a variable or rule block")
+            raise FileFormatError(path, no, f"{_show(key)} outside a variable or rule block")
         elif key in ("enabled", "lock-range", "description", "activation"):
             if key == "enabled" and value != "true":
                 raise FileFormatError(path, no, "disabled variables or rule blocks are not supported")
@@ -529,23 +606,27 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
         elif key == "term" and current["kind"] != "RuleBlock":
             parts = value.split()
             if len(parts) < 2:
-                raise FileFormatError(path, no, f"expected 'term: name Type params...', got {value!r}")
+                raise FileFormatError(path, no, f"expected 'term: name Type params...', got {_show(value)}")
             tname, ttype = parts[0], parts[1]
             if ttype not in _FLL_TERM:
-                raise FileFormatError(path, no, f"unknown term type {ttype!r} (allowed: {', '.join(_FLL_TERM)})")
+                raise FileFormatError(path, no, f"unknown term type {_show(ttype)} (allowed: {', '.join(_FLL_TERM)})")
             params = _numbers(" ".join(parts[2:]), path, no, f"term {tname}")
             try:
                 current["terms"].append(Term(tname, _FLL_TERM[ttype], tuple(params)))
             except ConfigError as exc:
                 raise FileFormatError(path, no, str(exc)) from None
         elif current["kind"] == "OutputVariable" and key in ("aggregation", "defuzzifier", "default", "lock-previous"):
+            if key == "lock-previous" and value not in ("true", "false"):
+                raise FileFormatError(path, no, f"lock-previous: got {_show(value)} (allowed: true, false)")
+            if key == "default":
+                _one_number(value, path, no, "default", allow_nan=True)
             current[key] = (no, value)
         elif current["kind"] == "RuleBlock" and key in ("conjunction", "disjunction", "implication"):
             current[key] = (no, value)
         elif current["kind"] == "RuleBlock" and key == "rule":
             rule_lines.append((no, value))
         else:
-            raise FileFormatError(path, no, f"unknown key {key!r} in {current['kind']}")
+            raise FileFormatError(path, no, f"unknown key {_show(key)} in {current['kind']}")
     del block
     if not inputs:
         raise FileFormatError(path, last_line, "no InputVariable")
@@ -569,7 +650,7 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
             no, v = d[key]
             name = v.split()[0] if v else ""
             if name not in table:
-                raise FileFormatError(path, no, f"unsupported {key} {v!r} (allowed: {', '.join(table)})")
+                raise FileFormatError(path, no, f"unsupported {key} {_show(v)} (allowed: {', '.join(table)})")
             if field in opts and opts[field] != table[name]:
                 raise FileFormatError(path, no, f"{key} differs between blocks or variables")
             opts[field] = table[name]
@@ -585,11 +666,13 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
         if "defuzzifier" in d and "n_samples" not in opts:
             no, v = d["defuzzifier"]
             parts = v.split()
+            if len(parts) > 2:
+                raise FileFormatError(path, no, f"defuzzifier: expected 'Name [resolution]', got {_show(v)}")
             if len(parts) > 1:
-                opts["n_samples"] = _int(parts[1], path, no, "defuzzifier resolution")
+                opts["n_samples"] = _n_samples(parts[1], path, no, "defuzzifier resolution")
         if "default" in d:
             no, v = d["default"]
-            val = _numbers(v, path, no, "default")
+            val = [_one_number(v, path, no, "default", allow_nan=True)]
             lock = d.get("lock-previous", (no, "false"))[1] == "true"
             pol = "hold" if lock else ("raise" if math.isnan(val[0]) else "default")
             if "no_fire" not in opts:

@@ -32,8 +32,24 @@ from uvms.validation import check_real
 
 __all__ = [
     "AGGREGATIONS", "AND_METHODS", "DEFUZZIFIERS", "FIS", "IMPLICATIONS", "MODES", "NO_FIRE",
-    "OR_METHODS", "Rule", "Variable", "as_variable",
+    "N_SAMPLES_MAX", "OR_METHODS", "RANGE_MAX", "RANGE_MIN_WIDTH", "RANGE_MIN_REL_WIDTH", "Rule", "Variable",
+    "as_variable",
 ]
+
+#: Largest ``n_samples`` (and universe size): one ``matlab``-mode evaluation samples the
+#: output this many times, so 10**6 keeps an evaluation below about a second.
+N_SAMPLES_MAX = 1_000_000
+#: Largest magnitude of a variable's range ends: the exact centroid integrates ``x * mu(x)``
+#: and squares of positions must stay far from float64 overflow (1.8e308).
+RANGE_MAX = 1e150
+#: Smallest width of a variable's range: areas (width times membership) must stay far from
+#: float64 underflow (2.2e-308).
+RANGE_MIN_WIDTH = 1e-150
+#: Smallest width relative to the range's largest end: below it float64 resolves the range
+#: with fewer than about 7 significant digits.
+RANGE_MIN_REL_WIDTH = 1e-9
+_RANGE_ALLOWED = (f"finite low < high, |low|, |high| <= {RANGE_MAX:g}, high - low >= {RANGE_MIN_WIDTH:g} "
+                  f"and >= {RANGE_MIN_REL_WIDTH:g} * max(|low|, |high|)")
 
 
 @dataclass(frozen=True)
@@ -63,6 +79,14 @@ class Variable:
         hi = check_real(f"{self.name}.range", self.high)
         if not lo < hi:
             raise ConfigError(f"{self.name}.range", f"empty range [{lo:g}, {hi:g}]", "low < high")
+        big = max(abs(lo), abs(hi))
+        if big > RANGE_MAX:
+            raise ConfigError(f"{self.name}.range", f"[{lo:g}, {hi:g}] is too large for float64 integration",
+                              _RANGE_ALLOWED)
+        width = hi - lo
+        if width < RANGE_MIN_WIDTH or width < RANGE_MIN_REL_WIDTH * big:
+            raise ConfigError(f"{self.name}.range", f"[{lo:.17g}, {hi:.17g}] is too narrow for float64 integration",
+                              _RANGE_ALLOWED)
         object.__setattr__(self, "low", lo)
         object.__setattr__(self, "high", hi)
         terms = tuple(self.terms)
@@ -223,8 +247,10 @@ class FIS:
         for n in names:
             if names.count(n) > 1:
                 raise ConfigError("fis.variables", f"duplicate variable name {n!r}")
-        if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, (int, np.integer)) or self.n_samples < 2:
-            raise ConfigError("fis.n_samples", f"got {self.n_samples!r}", "integer >= 2")
+        if (isinstance(self.n_samples, bool) or not isinstance(self.n_samples, (int, np.integer))
+                or not 2 <= self.n_samples <= N_SAMPLES_MAX):
+            raise ConfigError("fis.n_samples", f"got {_short(self.n_samples)}", f"integer 2..{N_SAMPLES_MAX}")
+        object.__setattr__(self, "n_samples", int(self.n_samples))
         if self.no_fire_value is not None:
             object.__setattr__(self, "no_fire_value", check_real("fis.no_fire_value", self.no_fire_value))
         for i, r in enumerate(self.rules):
@@ -253,8 +279,9 @@ class FIS:
                 if name not in names:
                     raise ConfigError("fis.universes", f"unknown variable {name!r}", ", ".join(names))
                 arr = np.asarray(values, dtype=np.float64).ravel()
-                if arr.size < 2 or not np.all(np.isfinite(arr)) or np.any(np.diff(arr) <= 0):
-                    raise ConfigError(f"fis.universes.{name}", "must be >= 2 finite, strictly increasing values")
+                if (arr.size < 2 or arr.size > N_SAMPLES_MAX or not np.all(np.isfinite(arr))
+                        or np.any(np.diff(arr) <= 0)):
+                    raise ConfigError(f"fis.universes.{name}", "must be 2 to 10**6 finite, strictly increasing values")
                 frozen.append((str(name), tuple(float(v) for v in arr)))
             object.__setattr__(self, "universes", tuple(sorted(frozen)))
 
@@ -341,6 +368,15 @@ class FIS:
         """Forget the value held by the ``hold`` no-fire policy."""
         if "compiled" in self._cache:
             self._cache["compiled"].reset()
+
+
+def _short(value: object, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a file may hold a number with thousands of digits)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int too long for str() conversion
+        text = f"<integer of about {int(value).bit_length() * 0.30103:.0f} digits>"  # type: ignore[call-overload]
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def as_variable(name: str, low: float, high: float, terms: Sequence[tuple[str, str, Sequence[float]]]) -> Variable:

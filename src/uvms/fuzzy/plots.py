@@ -12,8 +12,34 @@ from pathlib import Path
 
 import numpy as np
 
+from uvms.errors import ConfigError
 from uvms.fileio import atomic_path
 from uvms.fuzzy.model import FIS, Variable
+
+#: Largest surface grid per axis: 2001**2 = 4e6 evaluations (about 0.3 s and 100 MB of
+#: arrays); Matplotlib draws at most 50 x 50 facets of it anyway.
+RESOLUTION_MAX = 2001
+
+
+def check_out_dir(out_dir: str | os.PathLike, option: str = "out_dir") -> Path:
+    """Refuse an empty path or an existing non-folder as output folder (creates nothing).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``option``.
+    """
+    text = os.fspath(out_dir)
+    if not str(text).strip():
+        raise ConfigError(option, "empty path", "a folder path")
+    path = Path(text)
+    for p in (path, *path.parents):
+        if p.exists() or p.is_symlink():
+            if not p.is_dir():
+                what = "exists and is not a directory" if p == path else f"has a parent {str(p)!r} that is not a directory"
+                raise ConfigError(option, f"{str(path)!r} {what}", "a folder path")
+            break
+    return path
 
 
 def _save(fig, path: Path) -> None:  # noqa: ANN001 - matplotlib Figure
@@ -47,24 +73,30 @@ def plot_fis(fis: FIS, out_dir: str | os.PathLike, formats: tuple[str, ...] = ("
     ----------
     fis : FIS
     out_dir : path
-        Created if missing.
+        Created if missing; must not be an existing file or empty.
     formats : tuple of str
         File types.
     resolution : int
-        Grid points per input axis of the surface.
+        Grid points per input axis of the surface, 2..:data:`RESOLUTION_MAX`.
 
     Returns
     -------
     list of Path
         The files written.
     """
+    if (isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer))
+            or not 2 <= resolution <= RESOLUTION_MAX):
+        raise ConfigError("resolution", f"got {resolution!r}", f"integer 2..{RESOLUTION_MAX}")
+    out = check_out_dir(out_dir)
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError("out_dir", f"cannot create {str(out)!r}: {exc.strerror or exc}") from None
     written: list[Path] = []
     for v in fis.inputs + fis.outputs:
         fig, ax = plt.subplots(figsize=(6, 3.2), constrained_layout=True)

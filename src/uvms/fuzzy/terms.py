@@ -60,6 +60,13 @@ N_PARAMS: dict[str, int | None] = {
 #: Kinds whose membership is piecewise linear (exact centroid is analytic).
 LINEAR_KINDS = frozenset({"triangle", "trapezoid", "piecewise_linear"})
 
+#: Largest magnitude of any shape parameter (as a variable's range ends, see
+#: :data:`uvms.fuzzy.model.RANGE_MAX`): differences and squares stay finite in float64.
+PARAM_MAX = 1e150
+#: Smallest magnitude of a divisor parameter (Gaussian sigma, bell width): its square
+#: must not underflow.
+SCALE_MIN = 1e-150
+
 
 @dataclass(frozen=True)
 class Term:
@@ -87,6 +94,9 @@ class Term:
             raise ConfigError(f"{field}.kind", f"unknown kind {self.kind!r}", ", ".join(KIND_CODES))
         p = tuple(check_real(f"{field}.params[{i}]", v) for i, v in enumerate(self.params))
         object.__setattr__(self, "params", p)
+        for i, v in enumerate(p):
+            if abs(v) > PARAM_MAX:
+                raise ConfigError(f"{field}.params[{i}]", f"too large, got {v:g}", f"|value| <= {PARAM_MAX:g}")
         need = N_PARAMS[self.kind]
         if need is not None and len(p) != need:
             raise ConfigError(f"{field}.params", f"{self.kind} needs {need} parameters, got {len(p)}")
@@ -101,6 +111,11 @@ class Term:
             raise ConfigError(f"{field}.sigma", f"both sigmas must be > 0, got {p[1]:g}, {p[3]:g}")
         if k == "bell" and (p[1] == 0 or p[2] <= 0):
             raise ConfigError(f"{field}.params", "bell needs width != 0 and slope > 0")
+        scales = {"gaussian": (1,), "gaussian2": (1, 3), "bell": (1,)}.get(k, ())
+        for i in scales:
+            if abs(p[i]) < SCALE_MIN:
+                name = "width" if k == "bell" else "sigma"
+                raise ConfigError(f"{field}.{name}", f"too small, got {p[i]:g}", f"|{name}| >= {SCALE_MIN:g}")
         if k == "piecewise_linear":
             if len(p) < 4 or len(p) % 2:
                 raise ConfigError(f"{field}.params", "piecewise_linear needs x1, y1, x2, y2, ... (>= 2 vertices)")

@@ -10,6 +10,8 @@ vehicle is one :class:`ModelEntry` in :data:`MODELS`.
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -101,6 +103,53 @@ class ModelEntry:
             Naming ``plant.<key>``.
         """
         return _build(self, dict(values or {}))
+
+    def check_runtime(self, model: Model, name: str, value: float, field: str) -> None:
+        """Refuse a value of a runtime parameter that its constant form would refuse.
+
+        The runtime name is a field of the parameter dataclass (``m_l``) or an element of
+        one (``E1`` is ``E[0]``): the dataclass checks the value. Other runtime names
+        (derived values such as the 8-DOF ``V_v``) must be finite and ``>= 0``.
+
+        Parameters
+        ----------
+        model : Model
+            The plant model (its parameters give the other values).
+        name : str
+            Runtime parameter name.
+        value : float
+            The value to check.
+        field : str
+            Dotted key for the error message.
+
+        Raises
+        ------
+        ConfigError
+            Naming ``field``.
+        """
+        if not math.isfinite(value):
+            raise ConfigError(field, f"is {value}", "finite values")
+        params = model.params
+        fields = {f.name: f for f in dataclasses.fields(params)}
+        found = re.fullmatch(r"(.*?)(\d+)", name)
+        change: dict[str, Any] | None = None
+        if name in fields and isinstance(getattr(params, name), (int, float, type(None))):
+            change = {name: value}
+        elif found and found.group(1) in fields and isinstance(getattr(params, found.group(1)),
+                                                                 tuple):
+            vec = list(getattr(params, found.group(1)))
+            i = int(found.group(2)) - 1
+            if 0 <= i < len(vec):
+                vec[i] = value
+                change = {found.group(1): tuple(vec)}
+        if change is None:
+            if value < 0.0:
+                raise ConfigError(field, f"is {value:g}", "[0, inf)")
+            return
+        try:
+            dataclasses.replace(params, **change)
+        except ConfigError as exc:
+            raise ConfigError(field, exc.problem, exc.allowed) from None
 
     def nominal_parameters(self, model: Model, kind: str) -> np.ndarray:
         """Parameter vector of a controller's nominal model.

@@ -106,9 +106,15 @@ def _read_toml(path: Path) -> dict:
     hit = _RAW_CACHE.get(key)
     if hit is None:
         try:
-            text = path.read_text(encoding="utf-8")
+            data = path.read_bytes()
         except OSError as exc:
             raise FileFormatError(str(path), None, f"cannot read: {exc.strerror}") from None
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = data[: exc.start].count(b"\n") + 1
+            raise FileFormatError(str(path), line, f"not UTF-8 text (byte {exc.start} of the "
+                                  "file): a TOML file is UTF-8") from None
         try:
             hit = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -35,7 +35,7 @@ from uvms.model import model_entry
 from uvms.parts import Registry
 from uvms.sim import (ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant,
                       SimOptions)
-from uvms.sim.simulator import INTEGRATORS
+from uvms.sim.simulator import INTEGRATORS, MAX_PERIODS, check_run_size
 from uvms.validation import check_range
 
 TOP_KEYS = ("name", "description", "duration", "seed", "plant", "reference", "controller",
@@ -138,7 +138,7 @@ def _sim(raw: dict) -> dict:
     d = {**DEFAULTS["sim"], **_table(raw, "sim")}
     _keys(d, tuple(DEFAULTS["sim"]), "sim")
     d["substeps"] = _int("sim.substeps", d["substeps"], 1, 1000)
-    d["record_every"] = _int("sim.record_every", d["record_every"], 1)
+    d["record_every"] = _int("sim.record_every", d["record_every"], 1, MAX_PERIODS)
     d["integrator"] = _choice("sim.integrator", d["integrator"], INTEGRATORS)
     d["rtol"] = check_range("sim.rtol", d["rtol"], 0.0, 1.0, low_open=True)
     d["atol"] = check_range("sim.atol", d["atol"], 0.0, None, low_open=True)
@@ -213,6 +213,10 @@ def resolve(raw: dict) -> tuple[dict, Setup]:
     if out["duration"] < L:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)",
                           f"[{L:g}, 1e6] s")
+    # Refused here, before anything is written, rather than when the run allocates.
+    check_run_size(n, L, out["duration"], out["sim"]["record_every"],
+                   noisy=getattr(sensor, "draws_noise", False))
+    plant.check_schedules(out["duration"], L, out["sim"]["substeps"])
     system = ClosedLoop(plant=plant, controller=controller, reference=reference, tuner=tuner,
                         sensor=sensor, actuator=actuator, environment=environment)
     simcfg, met = out["sim"], out["metrics"]

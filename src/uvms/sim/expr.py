@@ -23,6 +23,8 @@ FUNCS = {"sin": 8, "cos": 9, "tan": 10, "exp": 11, "log": 12, "sqrt": 13, "abs":
 _BINOPS = {ast.Add: ADD, ast.Sub: SUB, ast.Mult: MUL, ast.Div: DIV, ast.Pow: POW}
 #: Deepest stack an expression may need.
 STACK = 32
+#: Longest expression text accepted.
+MAX_LENGTH = 2000
 
 
 def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
@@ -45,10 +47,15 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
     allowed = "numbers, t, pi, + - * / **, " + " ".join(FUNCS)
     if not isinstance(text, str):
         raise ConfigError(field, f"must be an expression string in t, got {text!r}", allowed)
+    if len(text) > MAX_LENGTH:
+        raise ConfigError(field, f"expression of {len(text)} characters is too long",
+                          f"at most {MAX_LENGTH} characters")
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError:
         raise ConfigError(field, f"cannot parse {text!r}", allowed) from None
+    except (RecursionError, MemoryError):
+        raise ConfigError(field, "expression too deeply nested", allowed) from None
     ops: list[tuple[int, int]] = []
     consts: list[float] = []
     depth = [0, 0]
@@ -84,13 +91,18 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
             raise ConfigError(field, f"unsupported element {ast.unparse(node)!r} in {text!r}",
                               allowed)
 
-    emit(tree.body)
+    try:
+        emit(tree.body)
+    except RecursionError:
+        raise ConfigError(field, "expression too deeply nested", allowed) from None
     if depth[1] > STACK:
         raise ConfigError(field, f"expression too deeply nested ({depth[1]} > {STACK})")
     return np.asarray(ops, dtype=np.int64).reshape(-1, 2), np.asarray(consts, dtype=np.float64)
 
 
-@nb.njit(cache=True)
+# error_model="numpy": 1/0 is inf and log(0) is -inf rather than an exception out of the
+# compiled loop; the schedules are checked for such values before a run (uvms.sim.plant).
+@nb.njit(cache=True, error_model="numpy")
 def eval_program(ops, consts, start, stop, t, stack):
     """Evaluate rows ``start:stop`` of ``ops`` at time ``t`` using ``stack`` as scratch."""
     sp = 0
@@ -138,6 +150,16 @@ def eval_program(ops, consts, start, stop, t, stack):
                 a = math.tanh(a)
             stack[sp - 1] = a
     return stack[0]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def eval_on_grid(ops, consts, ts):
+    """Values of one compiled expression at every time of ``ts`` (a float64 array)."""
+    stack = np.empty(STACK)
+    out = np.empty(ts.shape[0])
+    for i in range(ts.shape[0]):
+        out[i] = eval_program(ops, consts, 0, ops.shape[0], ts[i], stack)
+    return out
 
 
 def pack_schedules(items: list[tuple[int, np.ndarray, np.ndarray]]

@@ -15,7 +15,10 @@ import numpy as np
 from uvms.errors import ConfigError
 from uvms.model import NOMINAL_KINDS, entry_of, model_entry
 from uvms.parts import BuildContext, Part
-from uvms.sim.expr import STACK, compile_expression, pack_schedules
+from uvms.sim.expr import STACK, compile_expression, eval_on_grid, pack_schedules
+
+#: Most times a schedule is checked at before a run.
+MAX_GRID = 4_000_000
 
 __all__ = ["Plant"]
 
@@ -51,6 +54,59 @@ class Plant(Part):
             ops, consts = compile_expression(text, f"plant.schedule.{name}")
             programs.append((self.model.param_index(name), ops, consts))
         object.__setattr__(self, "_programs", tuple(programs))
+        object.__setattr__(self, "_checked", set())
+
+    def check_schedules(self, duration: float, L: float, substeps: int) -> None:
+        """Check every scheduled parameter on the times the run will evaluate it at.
+
+        The values must be finite and satisfy the range of the parameter's constant form
+        (``uvms.model.ModelEntry.check_runtime``). The times are every RK4 stage of the run
+        (``k L + (m + c) h``, ``c ∈ {0, ½, 1}``, ``h = L / substeps``), or 4·10⁶ evenly
+        spaced times for longer runs.
+
+        Parameters
+        ----------
+        duration, L : float
+            The run's duration and control period [s].
+        substeps : int
+            RK4 steps per period.
+
+        Raises
+        ------
+        ConfigError
+            Naming ``plant.schedule.<name>``, the value and the time.
+        """
+        key = (float(duration), float(L), int(substeps))
+        if not self._programs or key in self._checked:  # type: ignore[attr-defined]
+            return
+        nsteps = int(round(duration / L))
+        h = L / substeps
+        if nsteps * substeps * 2 + 1 <= MAX_GRID:
+            starts = (np.arange(nsteps)[:, None] * L + np.arange(substeps)[None, :] * h).ravel()
+            ts = np.unique(np.concatenate([starts, starts + 0.5 * h, starts + h, [0.0]]))
+        else:
+            ts = np.linspace(0.0, nsteps * L, MAX_GRID)
+        entry = entry_of(self.model)
+        names = self.model.param_names
+        for index, ops, consts in self._programs:  # type: ignore[attr-defined]
+            name = names[index]
+            values = eval_on_grid(ops, consts, ts)
+            bad = ~np.isfinite(values)
+            field = f"plant.schedule.{name}"
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                raise ConfigError(field, f"is {values[i]} at t = {ts[i]:g} s",
+                                  "finite values over the run")
+            for i in (int(np.argmin(values)), int(np.argmax(values))):
+                try:
+                    if entry is not None:
+                        entry.check_runtime(self.model, name, float(values[i]), field)
+                    elif values[i] < 0.0:
+                        raise ConfigError(field, f"is {values[i]:g}", "[0, inf)")
+                except ConfigError as exc:
+                    raise ConfigError(field, f"{exc.problem} at t = {ts[i]:g} s",
+                                      exc.allowed) from None
+        self._checked.add(key)  # type: ignore[attr-defined]
 
     @property
     def n(self) -> int:

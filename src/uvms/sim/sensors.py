@@ -80,6 +80,8 @@ class GaussianNoise(Sensor):
                                             "qd_std": PerDof("qd_std", 0.0, "nonnegative")}
 
     measure: ClassVar[Any] = noisy_measure
+    #: Draws one noise row per control period before the run (counted in the run's memory).
+    draws_noise: ClassVar[bool] = True
 
     q_std: tuple[float, ...] = ()
     qd_std: tuple[float, ...] = ()

@@ -33,9 +33,59 @@ from uvms.sim.references import PaperReference, RowsReference
 from uvms.sim.sensors import ExactSensor
 from uvms.validation import check_range
 
-__all__ = ["ClosedLoop", "Result", "SimOptions", "simulate"]
+__all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size",
+           "simulate"]
 
 INTEGRATORS = ("rk4", "adaptive")
+
+#: Most control periods one run may have (a period costs about a microsecond of loop).
+MAX_PERIODS = 10**9
+#: Most memory the records (and pre-drawn noise) of one run may take [bytes]; docs/cli.md.
+MAX_RUN_BYTES = 2 * 1024**3
+
+
+def check_run_size(n: int, L: float, duration: float, record_every: int,
+                   noisy: bool = False) -> int:
+    """Refuse a run whose periods or records exceed the documented limits; return its periods.
+
+    Parameters
+    ----------
+    n : int
+        Number of coordinates.
+    L : float
+        Control period [s].
+    duration : float
+        Simulated time [s].
+    record_every : int
+        Recording decimation.
+    noisy : bool
+        Whether measurement noise is drawn for every period before the run.
+
+    Returns
+    -------
+    int
+        ``N = round(duration / L)``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``duration``, with what the run would need and what to change.
+    """
+    periods = duration / L
+    if not periods < MAX_PERIODS + 0.5:
+        raise ConfigError("duration", f"{duration:g} s at controller.L = {L:g} s is {periods:.3g} "
+                          f"control periods", f"at most {MAX_PERIODS:.0e} periods: a shorter "
+                          "duration or a longer controller.L")
+    nsteps = int(round(periods))
+    records = nsteps // record_every + 1
+    need = records * 8 * (1 + 6 * n) + (8 * 2 * n * (nsteps + 1) if noisy else 0)
+    if need > MAX_RUN_BYTES:
+        gib = need / 1024**3
+        raise ConfigError("duration", f"the run would hold {records} records of {n} coordinates"
+                          f"{' and its noise draws' if noisy else ''} ({gib:.1f} GiB)",
+                          f"at most {MAX_RUN_BYTES / 1024**3:g} GiB: raise sim.record_every or "
+                          "shorten the duration")
+    return nsteps
 
 
 @dataclasses.dataclass
@@ -277,9 +327,11 @@ def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None 
     opt = options or SimOptions()
     n = system.n
     L = float(system.controller.L)
-    nsteps = int(round(duration / L))
+    nsteps = check_run_size(n, L, float(duration), int(opt.record_every),
+                            noisy=getattr(system.sensor, "draws_noise", False))
     if nsteps < 1:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)")
+    system.plant.check_schedules(float(duration), L, int(opt.substeps))
     ctx = BuildContext(n=n, names=tuple(system.plant.names), L=L, nsteps=nsteps,
                        seed=int(opt.seed))
     q = np.zeros(n) if q0 is None else np.array(q0, dtype=np.float64)
