@@ -5,6 +5,10 @@
 parameters, ``M(0)``, the eigenvalue bounds of ``M(q)`` over the joint ranges
 (``α`` of Eq. 30) and, for ``M̄``, the TDC condition ``max_q ‖I − M⁻¹M̄‖``
 with a verdict.  For ``paper-4dof`` the default ``M̄`` is Eq. 35's.
+
+Every option is validated here, before anything is built or allocated, and a
+bad value is a one-line :class:`~uvms.errors.ConfigError` naming the option
+(``--samples`` at most :data:`uvms.model.analysis.MAX_SAMPLES`).
 """
 
 from __future__ import annotations
@@ -17,6 +21,12 @@ import numpy as np
 from uvms.errors import ConfigError
 
 MODEL_NAMES = ("paper-4dof", "paper-8dof")
+ENERGY_CHOICES = ("exact", "literal")
+RESTORING_CHOICES = ("full", "paper")
+DEFAULT_SAMPLES = 4096
+#: Upper bound of ``--samples``: :data:`uvms.model.analysis.MAX_SAMPLES` (which enforces
+#: it), repeated here so that building the parser does not import the models.
+MAX_SAMPLES = 10**6
 #: Eq. 35: M̄ = diag(0.7, 0.7, 0.1, 0.1) for the 4-DOF case study.
 DEFAULT_MBAR = {"paper-4dof": (0.7, 0.7, 0.1, 0.1)}
 UNITS = {
@@ -36,16 +46,23 @@ def _unit(name: str) -> str:
     return {"m": "kg", "a": "m", "d": "m", "dia": "m", "cd": ""}.get(prefix, "")
 
 
-def _parse_numbers(flag: str, text: str) -> list[float]:
-    vals = []
+def _parse_numbers(flag: str, text: str) -> list[float | int]:
+    """Comma-separated finite numbers (integer literals stay ``int``)."""
+    if not text.strip():
+        raise ConfigError(flag, "is empty", "comma-separated numbers")
+    vals: list[float | int] = []
     for part in text.split(","):
         part = part.strip()
         try:
-            x = float(part)
+            x: float | int = int(part)
         except ValueError:
-            raise ConfigError(flag, f"not a number: {part!r}", "comma-separated numbers") from None
+            try:
+                x = float(part)
+            except ValueError:
+                raise ConfigError(flag, f"not a number: {part!r}",
+                                  "comma-separated numbers") from None
         if not math.isfinite(x):
-            raise ConfigError(flag, f"must be finite, got {part!r}")
+            raise ConfigError(flag, f"must be finite, got {part!r}", "finite numbers")
         vals.append(x)
     return vals
 
@@ -57,9 +74,49 @@ def _parse_sets(items: list[str] | None) -> dict[str, object]:
         name = name.strip()
         if not sep or not name:
             raise ConfigError("--set", f"expected NAME=VALUE, got {raw!r}", "e.g. m_l=25")
+        if name in out:
+            raise ConfigError(f"--set {name}", "given twice", "one --set per parameter")
         vals = _parse_numbers(f"--set {name}", text)
         out[name] = vals[0] if len(vals) == 1 else tuple(vals)
     return out
+
+
+def _parse_samples(text: str) -> int:
+    """``--samples``: an integer in [1, MAX_SAMPLES] (``1e5`` is accepted), checked before use."""
+    from uvms.model.analysis import MAX_SAMPLES, check_samples
+
+    allowed = f"integer in [1, {MAX_SAMPLES}]"
+    try:
+        value = int(text)
+    except ValueError:
+        try:
+            x = float(text)
+        except ValueError:
+            raise ConfigError("--samples", f"must be an integer, got {text!r}", allowed) from None
+        if not math.isfinite(x) or x != int(x):
+            raise ConfigError("--samples", f"must be an integer, got {text!r}", allowed)
+        value = int(x)
+    return check_samples(value, "--samples")
+
+
+def _parse_mbar(text: str | None, model_name: str) -> list[float] | None:
+    """``--mbar``: None (the model's default) or 1 or n finite values in (0, MAX_MBAR]."""
+    from uvms.model.analysis import MAX_MBAR
+
+    if text is None:
+        return DEFAULT_MBAR.get(model_name)
+    vals = [float(x) for x in _parse_numbers("--mbar", text)]
+    for i, x in enumerate(vals):
+        if not 0.0 < x <= MAX_MBAR:
+            field = "--mbar" if len(vals) == 1 else f"--mbar[{i}]"
+            raise ConfigError(field, f"out of range, got {x:g}", f"(0, {MAX_MBAR:g}]")
+    return vals
+
+
+def _choice(field: str, value: str | None, choices: tuple[str, ...]) -> str | None:
+    if value is not None and value not in choices:
+        raise ConfigError(field, f"unknown choice {value!r}", ", ".join(choices))
+    return value
 
 
 def _fmt_vec(v: np.ndarray) -> str:
@@ -70,18 +127,32 @@ def _cmd_show(args: argparse.Namespace) -> int:
     from uvms.model import model_by_name
     from uvms.model.analysis import angle_ranges, mass_matrix_bounds, tdc_condition
 
+    # Every option is checked before the model is built and anything allocated.
+    if args.model is None:
+        raise ConfigError("model", "missing (which model to show)", ", ".join(MODEL_NAMES))
+    if args.model not in MODEL_NAMES:
+        raise ConfigError("model", f"unknown model {args.model!r}", ", ".join(MODEL_NAMES))
+    samples = _parse_samples(args.samples)
+    energy = _choice("--energy", args.energy, ENERGY_CHOICES)
+    restoring = _choice("--restoring", args.restoring, RESTORING_CHOICES)
+    mbar = _parse_mbar(args.mbar, args.model)
     overrides = _parse_sets(args.set)
-    if args.energy:
-        overrides["energy"] = args.energy
-    if args.restoring:
-        overrides["restoring"] = args.restoring
-    if args.samples < 1:
-        raise ConfigError("--samples", f"got {args.samples}", "integer >= 1")
+    for key, flag in (("energy", "--energy"), ("restoring", "--restoring")):
+        if key in overrides:
+            raise ConfigError(f"--set {key}", f"is a switch; use {flag}", ", ".join(
+                ENERGY_CHOICES if key == "energy" else RESTORING_CHOICES))
+    if energy:
+        overrides["energy"] = energy
+    if restoring:
+        overrides["restoring"] = restoring
     model = model_by_name(args.model, **overrides)
     names = model.names
-    mbar = _parse_numbers("--mbar", args.mbar) if args.mbar else DEFAULT_MBAR.get(args.model)
     if mbar is not None and len(mbar) not in (1, model.n):
         raise ConfigError("--mbar", f"has {len(mbar)} values", f"1 (gamma) or {model.n}")
+    # The numbers first: a numerical failure (M(q) not positive definite with these
+    # values) is then one error line, not half a report.
+    bounds = mass_matrix_bounds(model, samples=samples)
+    cond = tdc_condition(model, mbar, samples=samples) if mbar is not None else None
     print(f"model {args.model}: n = {model.n}, q = ({', '.join(names)})")
     print(f"  energy = {overrides.get('energy', 'exact')}, "
           f"restoring = {overrides.get('restoring', 'full')}")
@@ -96,15 +167,13 @@ def _cmd_show(args: argparse.Namespace) -> int:
         print("  " + "  ".join(f"{x + 0.0:>{width}.6g}" for x in row))
     ranges = angle_ranges(model)
     desc = ", ".join(f"{k} in [{a:.3g}, {b:.3g}]" for k, (a, b) in ranges.items()) or "none"
-    bounds = mass_matrix_bounds(model, samples=args.samples)
     print(f"eigenvalues of M(q) over {bounds.samples} configurations ({desc} rad):")
     print(f"  lower bound alpha (Eq. 30) = {bounds.alpha:.6g}   at q = {_fmt_vec(bounds.q_alpha)}")
     print(f"  upper bound                = {bounds.beta:.6g}   at q = {_fmt_vec(bounds.q_beta)}")
     print(f"  Eq. 30: M_bar = gamma I needs 0 < gamma < 2 alpha = {2 * bounds.alpha:.6g}")
-    if mbar is None:
+    if mbar is None or cond is None:
         print("TDC condition: give --mbar to evaluate max_q ||I - M(q)^-1 M_bar||")
         return 0
-    cond = tdc_condition(model, mbar, samples=args.samples)
     verdict = ("satisfied" if cond.satisfied else "VIOLATED")
     print(f"TDC condition for M_bar = {'diag' if len(mbar) > 1 else ''}({', '.join(f'{x:g}' for x in mbar)}):")
     print(f"  max_q ||I - M(q)^-1 M_bar||_2 = {cond.worst:.9g}   at q = {_fmt_vec(cond.q_worst)}")
@@ -127,14 +196,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     model = subparsers.add_parser("model", help="inspect the UVMS dynamics models")
     sub = model.add_subparsers(dest="model_command", metavar="SUBCOMMAND")
     show = sub.add_parser("show", help="parameters, M(0), eigenvalue bounds, TDC condition")
-    show.add_argument("model", choices=MODEL_NAMES, help="built-in model")
-    show.add_argument("--mbar", help="M_bar as gamma or n comma-separated diagonal entries "
-                      "(default for paper-4dof: Eq. 35, 0.7,0.7,0.1,0.1)")
+    # Values are validated by _cmd_show (one-line errors naming the option), not by
+    # argparse's choices/type, whose errors print the usage as well.
+    show.add_argument("model", nargs="?", metavar="{" + ",".join(MODEL_NAMES) + "}",
+                      help="built-in model")
+    show.add_argument("--mbar", help="M_bar as gamma or n comma-separated diagonal entries, "
+                      "each in (0, 1e13] (default for paper-4dof: Eq. 35, 0.7,0.7,0.1,0.1)")
     show.add_argument("--set", action="append", metavar="NAME=VALUE",
-                      help="parameter override, e.g. m_l=25 or E=2,2,1,1 (repeatable)")
-    show.add_argument("--energy", choices=("exact", "literal"), help="rotational energy (Eq. 2)")
-    show.add_argument("--restoring", choices=("full", "paper"), help="full h or only h3, h8")
-    show.add_argument("--samples", type=int, default=4096,
-                      help="configurations sampled over the joint ranges (default 4096)")
+                      help="parameter override, e.g. m_l=25 or E=2,2,1,1 (repeatable, once per "
+                      "name; values finite and within the ranges of docs/model.md)")
+    show.add_argument("--energy", metavar="{" + ",".join(ENERGY_CHOICES) + "}",
+                      help="rotational energy (Eq. 2)")
+    show.add_argument("--restoring", metavar="{" + ",".join(RESTORING_CHOICES) + "}",
+                      help="full h or only h3, h8")
+    show.add_argument("--samples", default=str(DEFAULT_SAMPLES), metavar="N",
+                      help="configurations sampled over the joint ranges (default "
+                      f"{DEFAULT_SAMPLES}, at most {MAX_SAMPLES})")
     show.set_defaults(func=_cmd_show)
-    model.set_defaults(func=lambda args: (model.print_help(), 2)[1])
+
+    def _no_subcommand(args: argparse.Namespace) -> int:
+        raise ConfigError("model", "missing sub-command", "show")
+
+    model.set_defaults(func=_no_subcommand)

@@ -8,11 +8,20 @@
 ``M`` does not depend on the positions ``x, y, z`` (translations are cyclic
 coordinates), so only the angles are sampled: a full grid when there are at
 most two of them, a scrambled Sobol sequence otherwise, plus ``q = 0``.
+
+At most :data:`MAX_SAMPLES` configurations are evaluated, in chunks of
+:data:`CHUNK` (memory stays bounded).  Every sampled ``M(q)`` must be finite and
+numerically positive definite (``λ_min > RCOND · λ_max``); otherwise a
+:class:`~uvms.errors.ConfigError` names the parameters that differ from the
+model's defaults (the ones that made it so), never a ``LinAlgError`` or NaN.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import operator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +32,16 @@ from uvms.model.model import Model
 
 #: The middle Euler angle is kept away from ±90°, where the convention is singular.
 PITCH_LIMIT = 1.4
+#: Upper bound of ``samples`` (checked before anything is allocated).
+MAX_SAMPLES = 10**6
+#: Configurations evaluated at once.
+CHUNK = 8192
+#: ``M(q)`` counts as singular when ``λ_min <= RCOND · λ_max`` (condition number ≥ 1e12).
+RCOND = 1e-12
+#: Upper bound of the entries of ``M̄`` [kg or kg m²] (the largest physical inertia).
+MAX_MBAR = 1e13
+#: Fields of the parameter classes that select a structure, not a value.
+_STRUCTURAL = ("energy", "restoring", "active", "gauss_points", "euler")
 
 
 def angle_ranges(model: Model) -> dict[str, tuple[float, float]]:
@@ -47,6 +66,30 @@ def angle_ranges(model: Model) -> dict[str, tuple[float, float]]:
     return out
 
 
+def check_samples(samples: Any, field: str = "samples") -> int:
+    """Check a number of configurations: an integer in ``[1, MAX_SAMPLES]``.
+
+    Parameters
+    ----------
+    samples : int
+        The number.
+    field : str
+        Name used in the error message.
+
+    Returns
+    -------
+    int
+    """
+    allowed = f"integer in [1, {MAX_SAMPLES}]"
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+        raise ConfigError(field, f"must be an integer, got {samples!r}", allowed)
+    if samples < 1:
+        raise ConfigError(field, f"got {samples}, must be at least 1", allowed)
+    if samples > MAX_SAMPLES:
+        raise ConfigError(field, f"got {samples}, more than the limit {MAX_SAMPLES}", allowed)
+    return operator.index(samples)
+
+
 def sample_configurations(model: Model, samples: int = 4096, seed: int = 0) -> np.ndarray:
     """Configurations covering the angular ranges (positions at 0).
 
@@ -64,8 +107,7 @@ def sample_configurations(model: Model, samples: int = 4096, seed: int = 0) -> n
     numpy.ndarray
         ``(K, n)`` configurations, the first one ``q = 0``.
     """
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise ConfigError("samples", f"must be a positive integer, got {samples!r}", ">= 1")
+    check_samples(samples)
     ranges = angle_ranges(model)
     idx = [model.names.index(k) for k in ranges]
     lo = np.array([r[0] for r in ranges.values()])
@@ -110,12 +152,52 @@ class MassBounds:
     samples: int
 
 
-def _mass_matrices(model: Model, Q: np.ndarray) -> np.ndarray:
+def _suspects(model: Model) -> str:
+    """Names of the parameters that differ from the defaults of the model's parameter class."""
+    prm = model.params
+    try:
+        base = type(prm)()
+        names = [f.name for f in dataclasses.fields(prm) if f.name not in _STRUCTURAL
+                 and getattr(prm, f.name) != getattr(base, f.name)]
+    except (TypeError, ValueError, ConfigError):  # pragma: no cover - no defaults
+        names = []
+    return ", ".join(names) or "parameters"
+
+
+def _fail(model: Model, problem: str, q: np.ndarray) -> ConfigError:
+    return ConfigError(_suspects(model), f"{problem} at q = "
+                       f"[{', '.join(f'{x + 0.0:.4g}' for x in q)}] with these values",
+                       "values for which M(q) is finite and positive definite; "
+                       "see docs/model.md, Parameter ranges")
+
+
+def _checked_chunks(model: Model, Q: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """``(start, M, eigenvalues)`` per chunk of ``Q``, every ``M(q)`` checked.
+
+    Raises :class:`ConfigError` naming the suspect parameters when an ``M(q)`` is
+    not finite or not numerically positive definite.
+    """
     k = model.kernels.mass_matrix
-    out = np.empty((len(Q), model.n, model.n))
-    for i, q in enumerate(Q):
-        k(np.ascontiguousarray(q), model.p, out[i])
-    return out
+    n = model.n
+    out = np.empty((min(CHUNK, len(Q)), n, n))
+    for start in range(0, len(Q), CHUNK):
+        block = Q[start:start + CHUNK]
+        Ms = out[:len(block)]
+        for i, q in enumerate(block):
+            k(np.ascontiguousarray(q), model.p, Ms[i])
+        bad = ~np.isfinite(Ms).all(axis=(1, 2))
+        if bad.any():
+            raise _fail(model, "M(q) is not finite", block[int(np.argmax(bad))])
+        try:
+            ev = np.linalg.eigvalsh(Ms)
+        except np.linalg.LinAlgError:  # pragma: no cover - finite symmetric input
+            raise _fail(model, "the eigenvalues of M(q) do not converge", block[0]) from None
+        weak = ev[:, 0] <= RCOND * np.abs(ev[:, -1])
+        if weak.any():
+            i = int(np.argmax(weak))
+            raise _fail(model, f"M(q) is not positive definite (eigenvalues {ev[i, 0]:.3g} .. "
+                        f"{ev[i, -1]:.3g})", block[i])
+        yield start, Ms, ev
 
 
 def mass_matrix_bounds(model: Model, samples: int = 4096, seed: int = 0) -> MassBounds:
@@ -135,10 +217,16 @@ def mass_matrix_bounds(model: Model, samples: int = 4096, seed: int = 0) -> Mass
     MassBounds
     """
     Q = sample_configurations(model, samples, seed)
-    ev = np.linalg.eigvalsh(_mass_matrices(model, Q))
-    i_lo, i_hi = int(np.argmin(ev[:, 0])), int(np.argmax(ev[:, -1]))
-    return MassBounds(alpha=float(ev[i_lo, 0]), beta=float(ev[i_hi, -1]),
-                      q_alpha=Q[i_lo].copy(), q_beta=Q[i_hi].copy(), samples=len(Q))
+    lo = (math.inf, 0)
+    hi = (-math.inf, 0)
+    for start, _, ev in _checked_chunks(model, Q):
+        i, j = int(np.argmin(ev[:, 0])), int(np.argmax(ev[:, -1]))
+        if ev[i, 0] < lo[0]:
+            lo = (float(ev[i, 0]), start + i)
+        if ev[j, -1] > hi[0]:
+            hi = (float(ev[j, -1]), start + j)
+    return MassBounds(alpha=lo[0], beta=hi[0], q_alpha=Q[lo[1]].copy(), q_beta=Q[hi[1]].copy(),
+                      samples=len(Q))
 
 
 def parse_mbar(model: Model, value: Any) -> np.ndarray:
@@ -157,18 +245,24 @@ def parse_mbar(model: Model, value: Any) -> np.ndarray:
         ``(n, n)`` matrix.
     """
     n = model.n
+    allowed = f"a scalar, {n} values or {n}x{n}, finite"
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ConfigError("M_bar", f"must be numbers, got {value!r}") from None
+        raise ConfigError("M_bar", f"must be numbers, got {value!r}", allowed) from None
+    if a.size == 0:
+        raise ConfigError("M_bar", "is empty", allowed)
     if not np.all(np.isfinite(a)):
-        raise ConfigError("M_bar", "must be finite")
+        raise ConfigError("M_bar", "must be finite (found NaN or inf)", allowed)
+    if np.abs(a).max() > MAX_MBAR:
+        raise ConfigError("M_bar", f"out of range, got {np.abs(a).max():g}",
+                          f"entries of magnitude <= {MAX_MBAR:g}")
     if a.ndim == 0 or a.size == 1:
         a = float(a.reshape(-1)[0]) * np.eye(n)
     elif a.shape == (n,):
         a = np.diag(a)
     elif a.shape != (n, n):
-        raise ConfigError("M_bar", f"has shape {a.shape}", f"a scalar, {n} values or {n}x{n}")
+        raise ConfigError("M_bar", f"has shape {a.shape}", allowed)
     return a
 
 
@@ -216,8 +310,14 @@ def tdc_condition(model: Model, m_bar: Any, samples: int = 4096, seed: int = 0) 
     """
     Mb = parse_mbar(model, m_bar)
     Q = sample_configurations(model, samples, seed)
-    Ms = _mass_matrices(model, Q)
-    X = np.eye(model.n) - np.linalg.solve(Ms, np.broadcast_to(Mb, Ms.shape))
-    norms = np.linalg.svd(X, compute_uv=False)[:, 0]
-    i = int(np.argmax(norms))
-    return TDCCondition(worst=float(norms[i]), q_worst=Q[i].copy(), samples=len(Q))
+    worst = (-math.inf, 0)
+    eye = np.eye(model.n)
+    for start, Ms, _ in _checked_chunks(model, Q):
+        X = eye - np.linalg.solve(Ms, np.broadcast_to(Mb, Ms.shape))
+        if not np.isfinite(X).all():  # pragma: no cover - M is well conditioned here
+            raise _fail(model, "M(q)^-1 M_bar is not finite", Q[start])
+        norms = np.linalg.svd(X, compute_uv=False)[:, 0]
+        i = int(np.argmax(norms))
+        if norms[i] > worst[0]:
+            worst = (float(norms[i]), start + i)
+    return TDCCondition(worst=worst[0], q_worst=Q[worst[1]].copy(), samples=len(Q))

@@ -20,6 +20,8 @@ import dataclasses
 import math
 from typing import Any
 
+import numpy as np
+
 from uvms.errors import ConfigError
 from uvms.validation import (
     check_choice,
@@ -37,8 +39,82 @@ EULER_AXES = {"zyx": "zyx", "zxy": "zxy"}
 EULER_COORDS = {"zyx": ("yaw", "pitch", "roll"), "zxy": ("yaw", "roll", "pitch")}
 
 
+#: Physical ranges of the model parameters (docs/model.md, "Parameter ranges").  Upper
+#: bounds keep every entry of M, C, D, h far from overflow; below them a parameter set
+#: can still make M(q) numerically singular, which the analysis reports.
+MAX_MASS = 1e7          # kg: masses, translational added mass
+MAX_LENGTH = 1e3        # m: radii, DH lengths |a|, |d|, diameters
+MAX_INERTIA = 1e13      # kg m^2: inertias, rotational added mass
+MAX_VOLUME = 1e10       # m^3: displaced volume
+MAX_DRAG = 1e9          # quadratic/linear drag coefficients (d_t, d1, d2, F_i)
+MAX_CD = 100.0          # cross-flow drag coefficient c_d (dimensionless)
+MAX_RHO = 2e4           # kg/m^3: water density (0 = in vacuo)
+MAX_G = 100.0           # m/s^2: gravity
+#: Smallest singular value of the arm's rotation constraints (dimensionless, see
+#: :func:`spinning_joints`) below which a rod counts as lying along its joint axis.
+AXIS_TOL = 1e-6
+
+
 def _set(obj: Any, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
+
+
+def check_physical(field: str, value: object, high: float, unit: str = "", *,
+                   positive: bool = True) -> float:
+    """Check ``0 < value <= high`` (or ``0 <= value <= high``) and return it as a float.
+
+    The lower bound is checked (and reported) first, as by
+    :func:`uvms.validation.check_positive`; a value above ``high`` is refused with the
+    whole range in the message, e.g. ``m_l: out of range, got 1e+308 (allowed:
+    (0, 1e+07] kg)``.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+    high : float
+        Upper bound (one of the ``MAX_*`` constants of this module).
+    unit : str
+        Unit shown in the error message.
+    positive : bool
+        ``True``: ``value > 0``; ``False``: ``value >= 0``.
+
+    Returns
+    -------
+    float
+    """
+    x = (check_positive if positive else check_nonnegative)(field, value, unit)
+    if x > high:
+        lb = "(" if positive else "["
+        raise ConfigError(field, f"out of range, got {x:g}",
+                          f"{lb}0, {high:g}]" + (f" {unit}" if unit else ""))
+    return x
+
+
+def check_physical_vector(field: str, value: object, highs: tuple[float, ...],
+                          units: tuple[str, ...]) -> tuple[float, ...]:
+    """Check a vector of non-negative values, entry ``i`` in ``[0, highs[i]]``.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message (entries are ``field[i]``).
+    value : object
+        A sequence of ``len(highs)`` numbers.
+    highs : tuple of float
+        Upper bound of each entry.
+    units : tuple of str
+        Unit of each entry.
+
+    Returns
+    -------
+    tuple of float
+    """
+    v = check_vector(field, value, len(highs), nonnegative=True)
+    return tuple(check_physical(f"{field}[{i}]", x, hi, u, positive=False)
+                 for i, (x, hi, u) in enumerate(zip(v, highs, units)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,20 +154,22 @@ class Vehicle:
     d2: float = 0.0
 
     def __post_init__(self) -> None:
-        _set(self, "mass", check_positive("vehicle.mass", self.mass, "kg"))
-        _set(self, "radius", check_positive("vehicle.radius", self.radius, "m"))
+        _set(self, "mass", check_physical("vehicle.mass", self.mass, MAX_MASS, "kg"))
+        _set(self, "radius", check_physical("vehicle.radius", self.radius, MAX_LENGTH, "m"))
         if self.inertia is not None:
             v = check_vector("vehicle.inertia", self.inertia, 3)
-            for i, x in enumerate(v):
-                check_positive(f"vehicle.inertia[{i}]", x, "kg m^2")
-            _set(self, "inertia", v)
+            _set(self, "inertia", tuple(check_physical(f"vehicle.inertia[{i}]", x, MAX_INERTIA,
+                                                       "kg m^2") for i, x in enumerate(v)))
         if self.volume is not None:
-            _set(self, "volume", check_nonnegative("vehicle.volume", self.volume, "m^3"))
+            _set(self, "volume", check_physical("vehicle.volume", self.volume, MAX_VOLUME,
+                                                "m^3", positive=False))
         if self.added_mass is not None:
-            _set(self, "added_mass",
-                 check_vector("vehicle.added_mass", self.added_mass, 6, nonnegative=True))
-        for name in ("d_t", "d1", "d2"):
-            _set(self, name, check_nonnegative(f"vehicle.{name}", getattr(self, name)))
+            _set(self, "added_mass", check_physical_vector(
+                "vehicle.added_mass", self.added_mass, (MAX_MASS,) * 3 + (MAX_INERTIA,) * 3,
+                ("kg",) * 3 + ("kg m^2",) * 3))
+        for name, unit in (("d_t", "kg/m"), ("d1", "kg m^2"), ("d2", "kg m^2/s")):
+            _set(self, name, check_physical(f"vehicle.{name}", getattr(self, name), MAX_DRAG,
+                                            unit, positive=False))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,13 +220,17 @@ class DHLink:
                 raise ConfigError(f"link.{fld}", f"must be an identifier, got {v!r}",
                                   "letters, digits, _")
         f = f"link[{self.name}]"
-        _set(self, "a", check_nonnegative(f"{f}.a", self.a, "m"))
+        _set(self, "a", check_physical(f"{f}.a", self.a, MAX_LENGTH, "m", positive=False))
         _set(self, "alpha", check_real(f"{f}.alpha", self.alpha))
-        _set(self, "d", check_real(f"{f}.d", self.d))
+        d = check_real(f"{f}.d", self.d)
+        if abs(d) > MAX_LENGTH:
+            raise ConfigError(f"{f}.d", f"out of range, got {d:g}",
+                              f"[-{MAX_LENGTH:g}, {MAX_LENGTH:g}] m")
+        _set(self, "d", d)
         _set(self, "theta0", check_real(f"{f}.theta0", self.theta0))
-        _set(self, "mass", check_positive(f"{f}.mass", self.mass, "kg"))
-        _set(self, "diameter", check_positive(f"{f}.diameter", self.diameter, "m"))
-        _set(self, "c_d", check_nonnegative(f"{f}.c_d", self.c_d))
+        _set(self, "mass", check_physical(f"{f}.mass", self.mass, MAX_MASS, "kg"))
+        _set(self, "diameter", check_physical(f"{f}.diameter", self.diameter, MAX_LENGTH, "m"))
+        _set(self, "c_d", check_physical(f"{f}.c_d", self.c_d, MAX_CD, positive=False))
         if math.hypot(self.a, self.d) <= 0.0:
             raise ConfigError(f"{f}.a", "link length sqrt(a^2 + d^2) must be > 0",
                               "a > 0 or d != 0")
@@ -215,6 +297,17 @@ class UVMSDescription:
         Rx(roll)``, singular at ``pitch = ±90°``; ``"zxy"``, ``R = Rz(yaw)
         Rx(roll) Ry(pitch)``, singular at ``roll = ±90°`` instead, for motions
         that pitch through ±90° (the references of Eq. 33 go to π).
+
+    Raises
+    ------
+    ConfigError
+        For a value out of its physical range (docs/model.md, "Parameter ranges"),
+        and for a description whose ``M(q)`` would be singular at every ``q``: with
+        the exact energy, an active joint that turns a rod lying along its own
+        axis (``a = 0``) without moving any mass, e.g. such a rod as the last link
+        (``links[i]: a rod along its own joint axis has no inertia about it ...``;
+        see :func:`spinning_joints`), or a vehicle without inertia (``rho = 0``
+        and Eq. 3) about an active rotation.
     """
 
     vehicle: Vehicle = dataclasses.field(default_factory=Vehicle)
@@ -233,6 +326,8 @@ class UVMSDescription:
             raise ConfigError("vehicle", "must be a Vehicle")
         if not isinstance(self.mount, Mount):
             raise ConfigError("mount", "must be a Mount")
+        if isinstance(self.links, (str, bytes, DHLink)) or not hasattr(self.links, "__iter__"):
+            raise ConfigError("links", f"must be a sequence of DHLink, got {self.links!r}")
         links = tuple(self.links)
         for k in links:
             if not isinstance(k, DHLink):
@@ -247,6 +342,9 @@ class UVMSDescription:
             raise ConfigError("links", "joint names must be unique and differ from "
                               f"{', '.join(VEHICLE_COORDINATES)}, got {joints}")
         if self.active is not None:
+            if isinstance(self.active, (str, bytes)) or not hasattr(self.active, "__iter__"):
+                raise ConfigError("active", f"must be a list of coordinate names, got "
+                                  f"{self.active!r}", ", ".join(all_coords))
             act = tuple(self.active)
             if not act:
                 raise ConfigError("active", "must name at least one coordinate",
@@ -261,15 +359,34 @@ class UVMSDescription:
         check_choice("energy", self.energy, ENERGY_CHOICES)
         check_choice("restoring", self.restoring, RESTORING_CHOICES)
         check_choice("euler", self.euler, tuple(EULER_AXES))
-        _set(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
-        _set(self, "g", check_nonnegative("g", self.g, "m/s^2"))
+        _set(self, "rho", check_physical("rho", self.rho, MAX_RHO, "kg/m^3", positive=False))
+        _set(self, "g", check_physical("g", self.g, MAX_G, "m/s^2", positive=False))
         if (isinstance(self.gauss_points, bool) or not isinstance(self.gauss_points, int)
                 or not 1 <= self.gauss_points <= 20):
             raise ConfigError("gauss_points", f"must be an integer, got {self.gauss_points!r}",
                               "1..20")
-        if self.vehicle.inertia is None and self.rho == 0.0:
-            raise ConfigError("vehicle.inertia", "is zero by Eq. 3 when rho = 0; give it",
-                              "(0, inf) kg m^2")
+        rotations = [c for c in self.coordinates if c in VEHICLE_COORDINATES[3:]]
+        if self.vehicle.inertia is None and self.rho == 0.0 and rotations:
+            # Eq. 3 models the sphere with the density of the water: no water, no
+            # inertia about the active rotations (a vehicle with zero inertia).
+            raise ConfigError("vehicle.inertia", "is zero by Eq. 3 when rho = 0 and "
+                              f"{', '.join(rotations)} active; give it",
+                              f"(0, {MAX_INERTIA:g}] kg m^2 each")
+        spin = spinning_joints(self)
+        if spin is not None:
+            i, joints = spin
+            link = self.links[i]
+            if len(joints) == 1:
+                problem = (f"a rod along its own joint axis has no inertia about it (link "
+                           f"{link.name!r}, joint {joints[0]}): M(q) would be singular")
+                allowed = f"a > 0, {joints[0]} not in active, or energy='literal'"
+            else:
+                problem = (f"a rod along its own joint axis has no inertia about it, and joints "
+                           f"{', '.join(joints)} together turn it without moving any other mass "
+                           f"(link {link.name!r}): M(q) would be singular")
+                allowed = (f"a > 0, one of {', '.join(joints)} not in active, or "
+                           "energy='literal'")
+            raise ConfigError(f"links[{i}]", problem, allowed)
 
     # -- names ------------------------------------------------------------
     @property
@@ -392,3 +509,75 @@ class UVMSDescription:
         new = dataclasses.replace(self, vehicle=direct.pop("vehicle", new_vehicle),
                                   links=direct.pop("links", new_links), **direct)
         return new
+
+
+def _rot_z(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rot_x(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def spinning_joints(desc: UVMSDescription) -> tuple[int, tuple[str, ...]] | None:
+    """Find joint motions that move no mass: the structural singularities of ``M``.
+
+    With positive masses, link lengths and vehicle inertias, ``M(q)`` is singular
+    exactly when some ``q̇ ≠ 0`` has zero kinetic energy.  With the literal energy
+    (Eq. 2) every joint rate carries ``I_k = m_k L_k²/12 > 0``, so this never
+    happens.  With the exact energy the vehicle's own terms (``m_v``, ``I_v``) make
+    every vehicle rate cost energy, so the vehicle must be at rest, and a slender
+    rod (no inertia along itself) has zero energy only when its points are at
+    rest and it turns about its own line.  Link ``k``'s angular velocity relative
+    to the vehicle is ``ω_k = Σ_{j ≤ k} q̇_j z_{j−1}``; ``M`` is singular iff
+    ``(I − e_k e_kᵀ) ω_k = 0`` for every link ``k`` has a solution with some active
+    ``q̇_j ≠ 0`` (``e_k`` the rod's direction).  The first joint of such a
+    solution drives a rod lying along its own axis (``a = 0``).  The condition
+    involves unit vectors only, so it is tested numerically, well conditioned, at
+    three fixed generic configurations of the active joints: singular at all three
+    means singular for every ``q`` (a structural singularity, not a singular
+    configuration such as ``pitch = ±90°``).
+
+    Parameters
+    ----------
+    desc : UVMSDescription
+        A description whose values are already validated.
+
+    Returns
+    -------
+    (int, tuple of str) or None
+        Index of the first link that spins about its own axis and the active
+        joints of the motion, or ``None`` when ``M`` is regular.
+    """
+    if desc.energy != "exact":
+        return None
+    coords = desc.coordinates
+    active = [i for i, k in enumerate(desc.links) if k.joint in coords]
+    if not active:
+        return None
+    col = {i: c for c, i in enumerate(active)}
+    null = None
+    for trial in range(3):
+        angles = np.random.default_rng(101 + trial).uniform(-math.pi, math.pi, len(desc.links))
+        R = np.eye(3)
+        Z = np.zeros((3, len(active)))
+        rows = []
+        for i, link in enumerate(desc.links):
+            th = (angles[i] if i in col else 0.0) + link.theta0
+            if i in col:
+                Z[:, col[i]] = R[:, 2]
+            Rth = _rot_z(th)
+            seg = R @ (Rth @ np.array([link.a, 0.0, 0.0]) + np.array([0.0, 0.0, link.d]))
+            e = seg / np.linalg.norm(seg)
+            rows.append((np.eye(3) - np.outer(e, e)) @ Z)
+            R = R @ Rth @ _rot_x(link.alpha)
+        _, sv, vt = np.linalg.svd(np.vstack(rows))
+        if sv[-1] > AXIS_TOL:
+            return None
+        null = vt[sv <= AXIS_TOL]
+    assert null is not None
+    used = [j for j in range(len(active)) if np.max(np.abs(null[:, j])) > 1e-3]
+    joints = tuple(desc.links[active[j]].joint for j in used)
+    return active[used[0]], joints

@@ -13,9 +13,20 @@ import math
 from typing import Any
 
 from uvms.errors import ConfigError
-from uvms.model.description import ENERGY_CHOICES, RESTORING_CHOICES
+from uvms.model.description import (
+    ENERGY_CHOICES,
+    MAX_DRAG,
+    MAX_G,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_RHO,
+    RESTORING_CHOICES,
+    check_physical,
+    check_physical_vector,
+)
 from uvms.model.model import Model, get_structure
-from uvms.validation import check_choice, check_nonnegative, check_positive, check_vector
+from uvms.validation import check_choice
 
 #: Modules whose code the 4-DOF derivation runs (beyond
 #: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
@@ -76,20 +87,25 @@ class Paper4DOFParams:
         check_choice("energy", self.energy, ENERGY_CHOICES)
         check_choice("restoring", self.restoring, RESTORING_CHOICES)
         set_ = object.__setattr__
-        set_(self, "m_v", check_positive("m_v", self.m_v, "kg"))
-        set_(self, "m_l", check_positive("m_l", self.m_l, "kg"))
-        set_(self, "l_v", check_positive("l_v", self.l_v, "m"))
-        set_(self, "l_l", check_positive("l_l", self.l_l, "m"))
-        set_(self, "dia", check_positive("dia", self.dia, "m"))
-        set_(self, "E", check_vector("E", self.E, 4, nonnegative=True))
-        set_(self, "F", check_vector("F", self.F, 4, nonnegative=True))
-        set_(self, "rho", check_nonnegative("rho", self.rho, "kg/m^3"))
-        set_(self, "g", check_nonnegative("g", self.g, "m/s^2"))
+        # Physical ranges: docs/model.md, "Parameter ranges".  With m_v, m_l, l_l > 0
+        # and I_v + E[2] > 0, M(q) is positive definite for every q (no structural
+        # singularity): the joint always carries m_l l_l²/4 + I_l (or E[3]).
+        set_(self, "m_v", check_physical("m_v", self.m_v, MAX_MASS, "kg"))
+        set_(self, "m_l", check_physical("m_l", self.m_l, MAX_MASS, "kg"))
+        set_(self, "l_v", check_physical("l_v", self.l_v, MAX_LENGTH, "m"))
+        set_(self, "l_l", check_physical("l_l", self.l_l, MAX_LENGTH, "m"))
+        set_(self, "dia", check_physical("dia", self.dia, MAX_LENGTH, "m"))
+        set_(self, "E", check_physical_vector("E", self.E, (MAX_MASS,) * 2 + (MAX_INERTIA,) * 2,
+                                              ("kg", "kg", "kg m^2", "kg m^2")))
+        set_(self, "F", check_physical_vector("F", self.F, (MAX_DRAG,) * 4,
+                                              ("kg/m", "kg/m", "kg m^2", "kg m^2")))
+        set_(self, "rho", check_physical("rho", self.rho, MAX_RHO, "kg/m^3", positive=False))
+        set_(self, "g", check_physical("g", self.g, MAX_G, "m/s^2", positive=False))
         if self.I_v is not None:
-            set_(self, "I_v", check_positive("I_v", self.I_v, "kg m^2"))
+            set_(self, "I_v", check_physical("I_v", self.I_v, MAX_INERTIA, "kg m^2"))
         elif self.rho == 0.0 and self.E[2] == 0.0:
             raise ConfigError("I_v", "is zero by Eq. 3 when rho = 0; give I_v or E[2] > 0",
-                              "(0, inf) kg m^2")
+                              f"(0, {MAX_INERTIA:g}] kg m^2")
 
     @property
     def vehicle_inertia(self) -> float:

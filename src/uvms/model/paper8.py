@@ -16,10 +16,21 @@ import math
 from typing import Any
 
 from uvms.errors import ConfigError
+from uvms.model.description import (
+    MAX_CD,
+    MAX_DRAG,
+    MAX_G,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_RHO,
+    DHLink,
+    Mount,
+    UVMSDescription,
+    Vehicle,
+    check_physical,
+)
 from uvms.model.factory import build_model
-from uvms.model.description import DHLink, Mount, UVMSDescription, Vehicle
 from uvms.model.model import Model
-from uvms.validation import check_nonnegative, check_positive
 
 PAPER_8DOF_NAMES = ("x", "y", "z", "yaw", "pitch", "roll", "q1", "q2")
 
@@ -88,12 +99,20 @@ class Paper8DOFParams:
     euler: str = "zyx"
 
     def __post_init__(self) -> None:
-        for name, unit in (("m_v", "kg"), ("l_v", "m"), ("m_d", "kg"), ("d_v", "m"),
-                           ("m_l", "kg"), ("l_l", "m"), ("dia1", "m"), ("dia2", "m")):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
-        for name in ("c_d", "d_t", "d1", "d2", "rho", "g"):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
-        self.description()  # validates the rest (switches, active coordinates)
+        # Physical ranges: docs/model.md, "Parameter ranges".
+        for name, high, unit in (("m_v", MAX_MASS, "kg"), ("l_v", MAX_LENGTH, "m"),
+                                 ("m_d", MAX_MASS, "kg"), ("d_v", MAX_LENGTH, "m"),
+                                 ("m_l", MAX_MASS, "kg"), ("l_l", MAX_LENGTH, "m"),
+                                 ("dia1", MAX_LENGTH, "m"), ("dia2", MAX_LENGTH, "m")):
+            object.__setattr__(self, name, check_physical(name, getattr(self, name), high, unit))
+        for name, high, unit in (("c_d", MAX_CD, ""), ("d_t", MAX_DRAG, "kg/m"),
+                                 ("d1", MAX_DRAG, "kg m^2"), ("d2", MAX_DRAG, "kg m^2/s"),
+                                 ("rho", MAX_RHO, "kg/m^3"), ("g", MAX_G, "m/s^2")):
+            object.__setattr__(self, name, check_physical(name, getattr(self, name), high, unit,
+                                                          positive=False))
+        # validates the rest (switches, active coordinates); both links have a > 0, so
+        # no structural singularity (description.spinning_joints) can occur.
+        self.description()
 
     def description(self) -> UVMSDescription:
         """The general description this parameter set stands for.
