@@ -128,7 +128,7 @@ def test_python_api_is_uvms_sweep(fake):
 
 
 def test_bad_options_are_one_line_errors(tmp_path, fake):
-    with pytest.raises(ConfigError, match="--workers: must be >= 1"):
+    with pytest.raises(ConfigError, match=r"--workers: out of range, got 0 \(allowed: integer in \[1, 1024\]\)"):
         sweep(stability_spec(), tmp_path / "o", workers=0, **fake)
     with pytest.raises(ConfigError, match="run_fn: cannot load"):
         sweep(stability_spec(), tmp_path / "o", run_fn="no_such_module:run", loader=_sweep_fake_run.load)

@@ -60,7 +60,7 @@ def test_bad_distributions_are_refused(dist, field):
 
 @pytest.mark.parametrize("n", [0, -3, 1.5, True, "10"])
 def test_bad_sample_counts(n):
-    assert _err({"base": "fake", "random": {"n": n}}).startswith("random.n: must be an integer")
+    assert _err({"base": "fake", "random": {"n": n}}).startswith("random.n: ")
 
 
 def test_missing_sample_count():

@@ -25,8 +25,8 @@ import pandas as pd
 
 from uvms.errors import ConfigError
 from uvms.sweep.executors import DaskExecutor, LocalExecutor, make_executor
-from uvms.sweep.spec import Loader, RunPlan, SweepSpec, load_spec
-from uvms.sweep.store import PartWriter, SweepStore
+from uvms.sweep.spec import MAX_RUNS, Loader, RunPlan, SweepSpec, load_spec
+from uvms.sweep.store import PartWriter, SweepStore, warn
 from uvms.sweep.worker import execute_batch, resolve_run_fn
 
 __all__ = ["run_sweep", "sweep", "SweepSummary", "default_loader"]
@@ -37,6 +37,9 @@ TARGET_BATCH_SECONDS = 0.25
 MAX_BATCH = 256
 #: Batches in flight per worker (one running, one queued).
 WINDOW_PER_WORKER = 2
+#: Bounds of the options ``--chunk-rows`` and ``--max-retries``.
+MAX_CHUNK_ROWS = 1_000_000
+MAX_RETRIES = 100
 
 
 def default_loader() -> Loader:
@@ -77,6 +80,8 @@ class SweepSummary:
         Description of the executor.
     retried : int
         Runs resubmitted because their worker died.
+    set_aside : list of (path, new path, reason)
+        Unreadable parts renamed by ``--resume`` (their runs were run again).
     """
 
     out: Path
@@ -87,6 +92,7 @@ class SweepSummary:
     wall: float = 0.0
     executor: str = ""
     retried: int = 0
+    set_aside: list[tuple[Path, Path, str]] = field(default_factory=list)
 
     def line(self) -> str:
         """One-line human summary."""
@@ -264,11 +270,17 @@ def run_sweep(
     if loader == "auto":
         loader = default_loader() if run_fn is None else None
     spec = load_spec(spec, loader=loader)  # type: ignore[arg-type]
-    for name, value, low in (("chunk_rows", chunk_rows, 1), ("max_retries", max_retries, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ConfigError(name, f"must be an integer >= {low}, got {value!r}")
-    if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
-        raise ConfigError("batch_size", f"must be an integer >= 1, got {batch_size!r}")
+    for name, value, low, high in (("chunk_rows", chunk_rows, 1, MAX_CHUNK_ROWS),
+                                   ("max_retries", max_retries, 0, MAX_RETRIES)):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise ConfigError(name, f"out of range, got {value!r}", f"integer in [{low}, {high}]")
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
+                                   or not 1 <= batch_size <= MAX_RUNS):
+        raise ConfigError("batch_size", f"out of range, got {batch_size!r}", f"integer in [1, {MAX_RUNS}]")
+    if isinstance(flush_seconds, bool) or not isinstance(flush_seconds, (int, float)) \
+            or not flush_seconds >= 0:  # nan too
+        raise ConfigError("flush_seconds", f"out of range, got {flush_seconds!r}",
+                          "seconds >= 0; inf writes parts by --chunk-rows only")
     resolve_run_fn(run_fn)  # fail now, in one line, if the name is wrong
     ex = executor or make_executor(workers=workers, scheduler=scheduler, dask_local=dask_local,
                                    dask_processes=dask_processes)
@@ -276,13 +288,24 @@ def run_sweep(
     if store.folder.exists() and not store.folder.is_dir():
         raise ConfigError("--out", f"{out} is a file, not a folder")
     digest = spec.digest()
+    set_aside: list[tuple[Path, Path, str]] = []
     if store.exists():
-        manifest = store.manifest()
         if not resume:
             raise ConfigError("--out", f"{out} already holds a sweep", "--resume to continue it, or a new folder")
-        if manifest.get("spec_digest") != digest:
+        manifest = store.manifest()  # FileFormatError for a damaged or foreign manifest
+        if manifest["spec_digest"] != digest or manifest["n_runs"] != spec.n_runs:
             raise ConfigError("--resume", f"the spec differs from the one that started {out}",
                               "the same spec, or a new folder")
+        # Every check has passed: now (and only now) set damaged parts aside, so that
+        # their runs count as missing and run again.
+        for part, reason in store.damaged_parts(spec.n_runs):
+            try:
+                moved = store.set_aside(part)
+            except OSError as exc:
+                raise ConfigError("--resume", f"cannot set aside the unreadable part {part}: "
+                                  f"{exc.strerror or exc}") from None
+            warn(f"{part}: unreadable part set aside as {moved.name} ({reason})")
+            set_aside.append((part, moved, reason))
     elif store.parts():
         raise ConfigError("--out", f"{out} holds sweep parts but no manifest", "an empty or new folder")
     created = not store.exists()
@@ -326,7 +349,8 @@ def run_sweep(
                          complete=complete, counts=counts, executor=ex.describe(),
                          last_wall_seconds=round(wall, 3))
     return SweepSummary(out=Path(out), n_runs=spec.n_runs, already_done=int(done.size), ran=driver.ran,
-                        counts=counts, wall=wall, executor=ex.describe(), retried=driver.retried)
+                        counts=counts, wall=wall, executor=ex.describe(), retried=driver.retried,
+                        set_aside=set_aside)
 
 
 def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | None, probe_time: float,

@@ -36,6 +36,9 @@ def cpu_count() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Most worker processes started on this machine (embedded pool or --dask-local).
+MAX_WORKERS = 1024
+
 class LocalExecutor:
     """Process pool on the local machine.
 
@@ -48,8 +51,8 @@ class LocalExecutor:
     name = "local"
 
     def __init__(self, workers: int | None = None) -> None:
-        if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
-            raise ConfigError("--workers", f"must be >= 1, got {workers}")
+        if workers is not None and (isinstance(workers, bool) or not 1 <= int(workers) <= MAX_WORKERS):
+            raise ConfigError("--workers", f"out of range, got {workers}", f"integer in [1, {MAX_WORKERS}]")
         self.n_workers = int(workers) if workers else cpu_count()
         self._pool: cf.ProcessPoolExecutor | None = None
         self.run_fn: Any = None
@@ -176,8 +179,8 @@ class DaskExecutor:
             raise ConfigError("--dask-local", "give a scheduler address or a worker count >= 1")
         if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
             raise ConfigError("--scheduler", f"bad address {scheduler!r}", "tcp://HOST:PORT")
-        if local_workers is not None and int(local_workers) < 1:
-            raise ConfigError("--dask-local", f"must be >= 1, got {local_workers}")
+        if local_workers is not None and not 1 <= int(local_workers) <= MAX_WORKERS:
+            raise ConfigError("--dask-local", f"out of range, got {local_workers}", f"integer in [1, {MAX_WORKERS}]")
         self.scheduler = scheduler
         self.local_workers = local_workers
         self.processes = processes

@@ -31,7 +31,7 @@ import pandas as pd
 
 from uvms.errors import ConfigError
 from uvms.fileio import atomic_path, write_text_atomic
-from uvms.sweep.store import FIXED_COLUMNS, SweepStore, read_manifest
+from uvms.sweep.store import FIXED_COLUMNS, SweepStore, read_manifest, warn
 
 __all__ = ["metric_stats", "make_report", "parse_success", "success_mask", "Report"]
 
@@ -143,6 +143,8 @@ class Report:
         Files written.
     success_map : pandas.DataFrame or None
         Success fraction over the grid, when there is a grid.
+    damaged : list of (path, reason)
+        Unreadable parts left out (each also named by a warning line on stderr).
     """
 
     folder: Path
@@ -151,12 +153,14 @@ class Report:
     n_runs: int
     files: list[Path] = field(default_factory=list)
     success_map: pd.DataFrame | None = None
+    damaged: list[tuple[Path, str]] = field(default_factory=list)
 
     def text(self) -> str:
         """The summary printed by ``uvms sweep report``."""
         done = sum(self.counts.values())
         counts = ", ".join(f"{k} {v}" for k, v in sorted(self.counts.items()))
-        lines = [f"{done}/{self.n_runs} runs ({counts}); statistics over ok runs:"]
+        left_out = f"; {len(self.damaged)} unreadable parts left out" if self.damaged else ""
+        lines = [f"{done}/{self.n_runs} runs ({counts}{left_out}); statistics over ok runs:"]
         lines.append(_text_table(self.stats))
         if self.success_map is not None:
             lines.append("success fraction:")
@@ -244,7 +248,15 @@ def make_report(
 
     folder = Path(folder)
     manifest = read_manifest(folder)
-    df = SweepStore(folder).read()
+    store = SweepStore(folder)
+    damaged: list[tuple[Path, str]] = []
+    df = store.read(damaged=damaged)
+    for part, reason in damaged:
+        warn(f"{part}: unreadable part left out of the report ({reason}; `uvms sweep run SPEC --out "
+             f"{folder} --resume` sets it aside and reruns its runs)")
+    if damaged and len(damaged) == len(store.parts()):
+        raise ConfigError(str(folder), f"no readable part ({len(damaged)} unreadable)",
+                          "a sweep with at least one readable part; --resume reruns the runs")
     params = [c for c in manifest.get("param_columns", []) if c in df]
     grid_cols = [c for c in manifest.get("grid_columns", []) if c in df]
     all_metrics = [c for c in df.columns if c not in FIXED_COLUMNS and c not in params]
@@ -287,7 +299,7 @@ def make_report(
     if plots and len(df):
         files += _plots(df, ok, chosen, params, grid_cols, smap, axes, conditions, dest)
     return Report(folder=dest, stats=stats, counts=counts, n_runs=int(manifest["n_runs"]), files=files,
-                  success_map=smap)
+                  success_map=smap, damaged=damaged)
 
 
 def _plots(df: pd.DataFrame, ok: pd.DataFrame, metrics: list[str], params: list[str], grid_cols: list[str],

@@ -61,10 +61,20 @@ DIST_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "log-uniform": (("low", "high"), ("scale",)),
     "choice": (("values",), ("weights", "scale")),
 }
-#: Largest number of runs a spec may describe (keeps run ids within int64 easily).
-MAX_RUNS = 100_000_000
+#: Largest number of runs a spec may describe (grid points x samples).
+MAX_RUNS = 10_000_000
 #: Largest number of random samples per grid point.
-MAX_SAMPLES = 10_000_000
+MAX_SAMPLES = MAX_RUNS
+#: Largest number of values of one grid axis (a list, or the num of linspace/logspace).
+MAX_AXIS = 1_000_000
+#: Largest number of values (and weights) of a ``choice`` distribution.
+MAX_CHOICES = 1_000_000
+#: Largest number of run ids in ``traces`` (each saves a full time series).
+MAX_TRACES = 10_000
+#: Largest float (draws and their ranges must stay below it to be finite).
+FLOAT_MAX = float(np.finfo(np.float64).max)
+#: A normal law is accepted when ``|mean| + NORMAL_SIGMAS * std`` is finite.
+NORMAL_SIGMAS = 100
 #: Column names reserved by the output table (a parameter may not use them).
 #: ("seed" may be varied: its column is then the scenario seed itself).
 RESERVED_COLUMNS = ("run_id", "status", "message", "time", "elapsed", "attempts")
@@ -416,12 +426,49 @@ def _check_key(field_name: str, key: str) -> None:
         raise ConfigError(field_name, f"bad scenario key {key!r}", "dotted names like controller.L")
 
 
-def _parse_grid(raw: object) -> tuple[GridAxis, ...]:
+def _too_many_runs(sizes: Sequence[tuple[str, int]], n: int) -> None:
+    """Refuse a spec of more than :data:`MAX_RUNS` runs, saying how many it describes."""
+    total = int(math.prod(size for _, size in sizes)) * n
+    if total > MAX_RUNS:
+        shape = " x ".join(f"{where}[{size}]" for where, size in sizes) or "no grid"
+        raise ConfigError("grid" if sizes else "random.n",
+                          f"describes {total} runs ({shape} x random.n {n}), more than the limit",
+                          f"at most {MAX_RUNS} runs")
+
+
+def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
     if not isinstance(raw, Mapping):
         raise ConfigError("grid", "must be a table of key = [values]")
     is_leaf = lambda t: any(k in t for k in GRID_KEYS)  # noqa: E731
+    flat = _flatten(raw, "", is_leaf)
+    # First the sizes, from the numbers as written: an axis or a grid too large is
+    # refused before any value is generated.
+    sizes: list[tuple[str, int]] = []
+    for key, entry in flat.items():
+        where = f"grid.{key}"
+        size = None
+        if isinstance(entry, Mapping):
+            for form in ("linspace", "logspace"):
+                spec = entry.get(form)
+                if isinstance(spec, list) and len(spec) == 3 and isinstance(spec[2], int) \
+                        and not isinstance(spec[2], bool):
+                    size = spec[2]
+                    if size > MAX_AXIS:
+                        raise ConfigError(f"{where}.{form}[2]", f"{size} points on one axis, more than the limit",
+                                          f"integer in [1, {MAX_AXIS}]")
+            for form in ("values", "scale"):
+                if isinstance(entry.get(form), list):
+                    size = len(entry[form])
+        elif isinstance(entry, list):
+            size = len(entry)
+        if size is not None:
+            if size > MAX_AXIS:
+                raise ConfigError(where, f"{size} values on one axis, more than the limit",
+                                  f"at most {MAX_AXIS} values")
+            sizes.append((where, max(size, 1)))
+    _too_many_runs(sizes, n)
     axes: list[GridAxis] = []
-    for key, entry in _flatten(raw, "", is_leaf).items():
+    for key, entry in flat.items():
         where = f"grid.{key}"
         _check_key(where, key)
         scale = False
@@ -451,10 +498,14 @@ def _parse_grid(raw: object) -> tuple[GridAxis, ...]:
                 start = _finite_number(f"{where}.{form}[0]", spec[0])
                 stop = _finite_number(f"{where}.{form}[1]", spec[1])
                 num = spec[2]
-                if not isinstance(num, int) or isinstance(num, bool) or num < 1:
-                    raise ConfigError(f"{where}.{form}[2]", f"must be an integer >= 1, got {num!r}")
+                if not isinstance(num, int) or isinstance(num, bool) or not 1 <= num <= MAX_AXIS:
+                    raise ConfigError(f"{where}.{form}[2]", f"must be an integer >= 1, got {num!r}",
+                                      f"integer in [1, {MAX_AXIS}]")
                 if form == "logspace" and (start <= 0 or stop <= 0):
                     raise ConfigError(f"{where}.{form}", "start and stop must be > 0")
+                if form == "linspace" and not math.isfinite(stop - start):
+                    raise ConfigError(f"{where}.{form}", f"stop - start overflows ({stop:g} - {start:g})",
+                                      f"a span below {FLOAT_MAX:.4g}")
                 if form == "linspace":
                     values = [float(v) for v in np.linspace(start, stop, num)]
                 else:
@@ -501,17 +552,35 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
             raise ConfigError(f"{where}.low", f"must be > 0 for log-uniform, got {low:g}", "(0, high)")
         if not high > low:
             raise ConfigError(f"{where}.high", f"must be > low ({low:g}), got {high:g}")
+        if dist == "uniform" and not math.isfinite(high - low):
+            raise ConfigError(where, f"high - low overflows ({high:g} - {low:g}): draws would not be finite",
+                              f"high - low below {FLOAT_MAX:.4g}")
+        if dist == "log-uniform":
+            try:
+                ends = (math.exp(math.log(low)), math.exp(math.log(high)))
+            except OverflowError:
+                ends = (math.nan, math.nan)
+            if not all(math.isfinite(e) and e > 0 for e in ends):
+                raise ConfigError(where, f"bounds [{low:g}, {high:g}] overflow in exp(log(x))",
+                                  f"0 < low < high, both in [{np.finfo(np.float64).tiny:.4g}, 1e308]")
         params = {"low": low, "high": high}
     elif dist == "normal":
         mean = _finite_number(f"{where}.mean", entry["mean"])
         std = _finite_number(f"{where}.std", entry["std"])
         if std <= 0:
             raise ConfigError(f"{where}.std", f"must be > 0, got {std:g}", "(0, inf)")
+        if not math.isfinite(abs(mean) + NORMAL_SIGMAS * std):
+            raise ConfigError(f"{where}.std", f"too large for finite draws (|mean| + {NORMAL_SIGMAS} std "
+                              f"overflows, mean {mean:g}, std {std:g})",
+                              f"|mean| + {NORMAL_SIGMAS} * std below {FLOAT_MAX:.4g}")
         params = {"mean": mean, "std": std}
     else:
         values = entry["values"]
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{where}.values", "must be a non-empty list", "at least one value")
+        if len(values) > MAX_CHOICES:
+            raise ConfigError(f"{where}.values", f"{len(values)} values, more than the limit",
+                              f"at most {MAX_CHOICES} values")
         if scale:
             values = [_finite_number(f"{where}.values[{i}]", v) for i, v in enumerate(values)]
         params = {"values": _uniform_types(f"{where}.values", values)}
@@ -522,6 +591,17 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
             ws = [_finite_number(f"{where}.weights[{i}]", x) for i, x in enumerate(w)]
             if any(x < 0 for x in ws) or sum(ws) <= 0:
                 raise ConfigError(f"{where}.weights", "must be >= 0 with a positive sum")
+            if not math.isfinite(sum(ws)):
+                raise ConfigError(f"{where}.weights", f"sum overflows to {sum(ws)}",
+                                  f"weights >= 0 with a finite positive sum (below {FLOAT_MAX:.4g})")
+            # The draw normalises exactly so: refuse what numpy would refuse at run time.
+            try:
+                with np.errstate(all="ignore"):
+                    w = np.asarray(ws, dtype=float)
+                    np.random.default_rng(0).choice(len(ws), p=w / w.sum())
+            except ValueError as exc:
+                raise ConfigError(f"{where}.weights", f"not usable as probabilities ({exc})",
+                                  "weights >= 0 with a finite positive sum") from None
             params["weights"] = ws
     return Distribution(key=key, dist=dist, params=params, scale=scale)
 
@@ -533,7 +613,8 @@ def _parse_random(raw: object) -> tuple[int, tuple[Distribution, ...]]:
         raise ConfigError("random.n", "missing: the number of samples", f"integer in [1, {MAX_SAMPLES}]")
     n = raw["n"]
     if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_SAMPLES:
-        raise ConfigError("random.n", f"must be an integer, got {n!r}", f"[1, {MAX_SAMPLES}]")
+        problem = "out of range" if isinstance(n, int) and not isinstance(n, bool) else "must be an integer"
+        raise ConfigError("random.n", f"{problem}, got {n!r}", f"integer in [1, {MAX_SAMPLES}]")
     rest = {k: v for k, v in raw.items() if k != "n"}
     flat = _flatten(rest, "", lambda t: "dist" in t)
     dists = []
@@ -639,7 +720,12 @@ def load_spec(
     overrides = {k: _plain(v) for k, v in _flatten(overrides_raw, "", lambda t: False).items()}
     for key in overrides:
         _check_key(f"overrides.{key}", key)
-    grid = _parse_grid(raw["grid"]) if "grid" in raw else ()
+    # The sample count first (it is one number): a grid is sized against it before
+    # any of its values is generated.
+    n_hint = raw["random"].get("n", 1) if isinstance(raw.get("random"), Mapping) else 1
+    if not isinstance(n_hint, int) or isinstance(n_hint, bool) or not 1 <= n_hint <= MAX_SAMPLES:
+        n_hint = 1  # reported by _parse_random below
+    grid = _parse_grid(raw["grid"], n_hint) if "grid" in raw else ()
     n, random = _parse_random(raw["random"]) if "random" in raw else (1, ())
     columns: dict[str, str] = {}
     for where, item in [("grid", a) for a in grid] + [("random", d) for d in random]:
@@ -656,12 +742,14 @@ def load_spec(
         metrics = tuple(metrics_raw)
     else:
         raise ConfigError("metrics", f"must be \"all\" or a non-empty list of names/patterns, got {metrics_raw!r}")
+    _too_many_runs([(f"grid.{a.key}", len(a.values)) for a in grid], n)
     n_runs = int(math.prod(len(a.values) for a in grid)) * n
-    if n_runs > MAX_RUNS:
-        raise ConfigError("grid", f"describes {n_runs} runs", f"at most {MAX_RUNS}")
     traces_raw = raw.get("traces", [])
     if not isinstance(traces_raw, list):
         raise ConfigError("traces", f"must be a list of run ids, got {traces_raw!r}")
+    if len(traces_raw) > MAX_TRACES:
+        raise ConfigError("traces", f"{len(traces_raw)} run ids, more than the limit",
+                          f"at most {MAX_TRACES} traced runs")
     for i, r in enumerate(traces_raw):
         if not isinstance(r, int) or isinstance(r, bool) or not 0 <= r < n_runs:
             raise ConfigError(f"traces[{i}]", f"not a run id: {r!r}", f"integers in [0, {n_runs - 1}]")

@@ -19,6 +19,7 @@ import datetime as _dt
 import json
 import os
 import re
+import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
@@ -33,7 +34,7 @@ from uvms import __version__
 from uvms.errors import ConfigError, FileFormatError
 from uvms.fileio import atomic_path, write_bytes_atomic
 
-__all__ = ["SweepStore", "read_results", "read_manifest"]
+__all__ = ["SweepStore", "read_results", "read_manifest", "warn"]
 
 MANIFEST = "manifest.json"
 PART_RE = re.compile(r"^part-(\d{5,})\.parquet$")
@@ -41,8 +42,21 @@ PART_RE = re.compile(r"^part-(\d{5,})\.parquet$")
 FIXED_COLUMNS = ("run_id", "status", "message", "seed", "attempts", "time", "elapsed")
 
 
+def warn(message: str) -> None:
+    """Print one ``uvms: warning: ...`` line on stderr (damaged parts and the like)."""
+    print(f"uvms: warning: {message}", file=sys.stderr, flush=True)
+
+
+#: Entries every manifest holds, with their types (a manifest lacking one is refused).
+_MANIFEST_FIELDS: dict[str, tuple[type, ...]] = {
+    "format": (str,), "spec_digest": (str,), "n_runs": (int,), "param_columns": (list,),
+    "grid_columns": (list,), "spec": (dict,),
+}
+MANIFEST_FORMAT = "uvms-sweep/1"
+
+
 def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
-    """Read ``manifest.json`` of a sweep folder.
+    """Read and check ``manifest.json`` of a sweep folder.
 
     Parameters
     ----------
@@ -58,15 +72,75 @@ def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
     ConfigError
         If the folder holds no sweep.
     FileFormatError
-        If the manifest is not valid JSON.
+        If the manifest cannot be read, is not UTF-8, not JSON, or not a uvms sweep
+        manifest (``[]``, ``{}``, another program's file, missing or mistyped entries).
     """
     path = Path(folder) / MANIFEST
     if not path.is_file():
         raise ConfigError("DIR", f"no sweep in {folder} (missing {MANIFEST})")
+    hint = "; this folder cannot be resumed: run the sweep again into a new folder"
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        data = path.read_bytes()
+    except OSError as exc:
+        raise FileFormatError(str(path), None, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise FileFormatError(str(path), line, f"not UTF-8 (byte 0x{data[exc.start]:02x} at column {col}, "
+                              f"offset {exc.start}){hint}") from None
+    try:
+        manifest = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise FileFormatError(str(path), exc.lineno, exc.msg) from None
+        raise FileFormatError(str(path), exc.lineno, f"not JSON ({exc.msg}, column {exc.colno}){hint}") from None
+    except RecursionError:
+        raise FileFormatError(str(path), None, f"not a sweep manifest (nested too deeply){hint}") from None
+    if not isinstance(manifest, dict):
+        raise FileFormatError(str(path), None, f"not a sweep manifest (a JSON {type(manifest).__name__}, "
+                              f"expected an object with \"format\": \"{MANIFEST_FORMAT}\"){hint}")
+    if manifest.get("format") != MANIFEST_FORMAT:
+        got = manifest.get("format")
+        raise FileFormatError(str(path), None, f"not a uvms sweep manifest (format {got!r}, expected "
+                              f"{MANIFEST_FORMAT!r}){hint}")
+    for key, types in _MANIFEST_FIELDS.items():
+        value = manifest.get(key)
+        if not isinstance(value, types) or isinstance(value, bool) or (key == "n_runs" and value < 0):
+            raise FileFormatError(str(path), None, f"damaged sweep manifest ({key!r} is "
+                                  f"{'missing' if key not in manifest else repr(value)[:40]}){hint}")
+    return manifest
+
+
+def _reason(exc: BaseException) -> str:
+    """Short one-line reason of a read failure (pyarrow's messages are long)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = re.sub(r"^Could not open Parquet input source '[^']*': ", "", text)
+    if text.startswith("Parquet magic bytes not found"):
+        return "not a Parquet file: truncated or garbage"
+    if re.match(r"Parquet file size is 0 bytes", text):
+        return "empty file"
+    return text[:160]
+
+
+def _load_part(path: Path, columns: Sequence[str] | None = None,
+               n_runs: int | None = None) -> tuple[pa.Table | None, str | None]:
+    """Read a part whole (then keep ``columns``): ``(table, None)`` or ``(None, reason)``."""
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError, ValueError, EOFError) as exc:
+        return None, _reason(exc)
+    if "run_id" not in table.column_names or "status" not in table.column_names:
+        return None, "no run_id/status columns: not a sweep part"
+    ids = table.column("run_id")
+    if not pa.types.is_integer(ids.type) or ids.null_count:
+        return None, f"run_id column of type {ids.type} with {ids.null_count} missing values"
+    if n_runs is not None and len(ids):
+        values = ids.to_numpy()
+        if values.min() < 0 or values.max() >= n_runs:
+            return None, f"run ids outside [0, {n_runs})"
+    if columns is not None:
+        table = table.select([c for c in columns if c in table.column_names])
+    return table, None
 
 
 class SweepStore:
@@ -150,6 +224,36 @@ class SweepStore:
                         count += 1
         return count
 
+    # ----------------------------------------------------------- damage
+    def check_part(self, path: Path, n_runs: int | None = None) -> str | None:
+        """Why the part ``path`` is unreadable, or ``None`` if it reads whole.
+
+        A part is damaged when Parquet cannot read it completely (empty, truncated,
+        garbage) or when it is not a part of a sweep: no integer ``run_id`` column
+        without missing values, no ``status`` column, run ids outside ``[0, n_runs)``.
+        """
+        return _load_part(path, None, n_runs)[1]
+
+    def damaged_parts(self, n_runs: int | None = None) -> list[tuple[Path, str]]:
+        """Parts that do not read whole, with the reason of each (see :meth:`check_part`)."""
+        out = []
+        for p in self.parts():
+            reason = self.check_part(p, n_runs)
+            if reason is not None:
+                out.append((p, reason))
+        return out
+
+    def set_aside(self, path: Path) -> Path:
+        """Rename a damaged part to ``<name>.damaged-<n>`` (never deleted) and return the new path."""
+        n = 1
+        while True:
+            dest = path.with_name(f"{path.name}.damaged-{n}")
+            if not dest.exists():
+                break
+            n += 1
+        os.rename(path, dest)
+        return dest
+
     # -------------------------------------------------------------- reading
     def finished_ids(self) -> np.ndarray:
         """Sorted unique run ids already written (reads only that column).
@@ -158,7 +262,12 @@ class SweepStore:
         -------
         numpy.ndarray of int64
         """
-        chunks = [pq.read_table(p, columns=["run_id"]).column("run_id").to_numpy() for p in self.parts()]
+        chunks = []
+        for p in self.parts():
+            try:
+                chunks.append(pq.read_table(p, columns=["run_id"]).column("run_id").to_numpy())
+            except (pa.ArrowException, OSError, ValueError, EOFError, KeyError) as exc:
+                raise FileFormatError(str(p), None, f"unreadable sweep part ({_reason(exc)})") from None
         if not chunks:
             return np.zeros(0, dtype=np.int64)
         return np.unique(np.concatenate(chunks).astype(np.int64))
@@ -170,25 +279,36 @@ class SweepStore:
             return 1
         return int(PART_RE.match(parts[-1].name).group(1)) + 1  # type: ignore[union-attr]
 
-    def read(self, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    def read(self, columns: Sequence[str] | None = None,
+             damaged: list[tuple[Path, str]] | None = None) -> pd.DataFrame:
         """Read every part into one DataFrame sorted by ``run_id``.
 
         Parameters
         ----------
         columns : sequence of str, optional
             Only these columns (those absent from a part come out as missing).
+        damaged : list, optional
+            If given, unreadable parts are skipped and appended to it as
+            ``(path, reason)``; otherwise the first one raises.
 
         Returns
         -------
         pandas.DataFrame
+
+        Raises
+        ------
+        FileFormatError
+            For an unreadable part, when ``damaged`` is not given.
         """
         frames = []
         for p in self.parts():
-            if columns is None:
-                frames.append(pq.read_table(p).to_pandas())
-            else:
-                have = set(pq.read_schema(p).names)
-                frames.append(pq.read_table(p, columns=[c for c in columns if c in have]).to_pandas())
+            table, reason = _load_part(p, columns)
+            if table is None:
+                if damaged is None:
+                    raise FileFormatError(str(p), None, f"unreadable sweep part ({reason})")
+                damaged.append((p, str(reason)))
+                continue
+            frames.append(table.to_pandas())
         if not frames:
             return pd.DataFrame(columns=list(columns or FIXED_COLUMNS))
         df = pd.concat(frames, ignore_index=True, sort=False)
@@ -347,4 +467,7 @@ def iter_parts(folder: str | os.PathLike[str]) -> Iterator[pd.DataFrame]:
     pandas.DataFrame
     """
     for p in SweepStore(folder).parts():
-        yield pq.read_table(p).to_pandas()
+        table, reason = _load_part(p)
+        if table is None:
+            raise FileFormatError(str(p), None, f"unreadable sweep part ({reason})")
+        yield table.to_pandas()
