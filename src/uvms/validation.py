@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from uvms.errors import ConfigError
+from uvms.errors import ConfigError, FileFormatError
 
 __all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
-           "per_dof", "check_choice", "type_name"]
+           "per_dof", "check_choice", "type_name", "decode_utf8"]
 
 
 def type_name(value: object) -> str:
@@ -278,3 +278,35 @@ def check_choice(field: str, value: object, choices: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ConfigError(field, f"unknown choice {value!r}", ", ".join(choices))
     return value
+
+
+def decode_utf8(data: bytes, path: str, hint: str = "", *, bom: bool = False) -> str:
+    """Decode a file's bytes as UTF-8, or raise a :class:`FileFormatError` saying where not.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's contents.
+    path : str
+        The file, as shown in the message.
+    hint : str
+        Appended to the message (what the user can do).
+    bom : bool
+        Skip a leading byte-order mark.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    FileFormatError
+        ``"<path>:<line>: not UTF-8 text (byte 0x.. at column c, offset o)<hint>"``.
+    """
+    try:
+        return data.decode("utf-8-sig" if bom else "utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise FileFormatError(path, line, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                              f"column {col}, offset {exc.start}){hint}") from None

@@ -170,7 +170,7 @@ MANIFESTS = {
     "empty-object": (b"{}", "not a uvms sweep manifest (format None, expected 'uvms-sweep/1')"),
     "not-json": (b"not json", ":1: not JSON (Expecting value, column 1)"),
     "empty-file": (b"", ":1: not JSON (Expecting value, column 1)"),
-    "not-utf8": (b'{"format": "uvms-sweep/1",\n "spec_digest": "\xff\xfe"}', ":2: not UTF-8 (byte 0xff at column 18, offset 44)"),
+    "not-utf8": (b'{"format": "uvms-sweep/1",\n "spec_digest": "\xff\xfe"}', ":2: not UTF-8 text (byte 0xff at column 18, offset 44)"),
     "foreign": (b'{"format": "something-else/3", "rows": 12}', "not a uvms sweep manifest (format 'something-else/3'"),
     "mistyped": (None, "damaged sweep manifest ('n_runs' is 'twelve')"),
 }
@@ -226,3 +226,16 @@ def test_real_simulator_sweep_resumes_over_a_truncated_part(tmp_path, capsys):
     assert cap.err.startswith(f"uvms: warning: {part}: unreadable part set aside as part-00001.parquet.damaged-1 (")
     assert "4/4 runs" in cap.out
     pd.testing.assert_frame_equal(comparable(read_results(out)), comparable(read_results(ref)))
+
+
+@pytest.mark.parametrize("where", ["file", "empty"])
+def test_report_dir_that_is_a_file_or_empty_is_refused(swept, capsys, tmp_path, where):
+    _, folder = swept
+    target = tmp_path / "afile"
+    target.write_text("keep")
+    arg = str(target) if where == "file" else ""
+    assert main(["sweep", "report", str(folder), "--report-dir", arg]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uvms: error: --report-dir: ") and err.count("\n") == 1, err
+    assert target.read_text() == "keep"
+    assert not (folder / "report").exists()

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from uvms.errors import ConfigError, FileFormatError
+from uvms.validation import decode_utf8
 from uvms.fileio import write_text_atomic
 from uvms.fuzzy.model import FIS, MODES, N_SAMPLES_MAX, NO_FIRE, Rule, Variable
 from uvms.fuzzy.terms import Term
@@ -123,12 +124,7 @@ def read_text_file(path: str | os.PathLike, shown: str | None = None) -> str:
         data = Path(path).read_bytes()
     except OSError as exc:
         raise ConfigError("fis file", f"cannot read {shown!r}: {exc.strerror or exc}") from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise FileFormatError(shown, line, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}; "
-                                           "save the file as UTF-8)") from None
+    return decode_utf8(data, shown, "; save the file as UTF-8", bom=True)
 
 
 def _show(text: str, limit: int = 60) -> str:

@@ -71,9 +71,9 @@ def check_physical(field: str, value: object, high: float, unit: str = "", *,
     Parameters
     ----------
     field : str
-        Name used in the error message.
+        Dotted name for the error message (``vehicle.mass``).
     value : object
-        The value to check.
+        A number (a boolean or a string is refused).
     high : float
         Upper bound (one of the ``MAX_*`` constants of this module).
     unit : str

@@ -27,6 +27,7 @@ from typing import Any
 from uvms.control import REGISTRY
 from uvms.errors import ConfigError, FileFormatError
 from uvms.scenarios.schema import Setup, resolve
+from uvms.validation import decode_utf8
 
 __all__ = ["Scenario", "Setup", "load", "available", "parse_overrides", "apply_overrides"]
 
@@ -109,12 +110,7 @@ def _read_toml(path: Path) -> dict:
             data = path.read_bytes()
         except OSError as exc:
             raise FileFormatError(str(path), None, f"cannot read: {exc.strerror}") from None
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            line = data[: exc.start].count(b"\n") + 1
-            raise FileFormatError(str(path), line, f"not UTF-8 text (byte {exc.start} of the "
-                                  "file): a TOML file is UTF-8") from None
+        text = decode_utf8(data, str(path), ": a TOML file is UTF-8")
         try:
             hit = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

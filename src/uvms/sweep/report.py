@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from uvms.analysis.io import prepare_out_dir
 from uvms.errors import ConfigError
 from uvms.fileio import atomic_path, write_text_atomic
 from uvms.sweep.store import FIXED_COLUMNS, SweepStore, read_manifest, warn
@@ -273,8 +274,8 @@ def make_report(
     for name, col in (("--x", x), ("--y", y)):
         if col is not None and col not in params:
             raise ConfigError(name, f"not a varied parameter: {col!r}", ", ".join(params) or "none")
-    dest = Path(out) if out is not None else folder / "report"
-    dest.mkdir(parents=True, exist_ok=True)
+    dest = prepare_out_dir(out, "--report-dir") if out is not None else prepare_out_dir(
+        folder / "report", "--report-dir")
     ok = df[df["status"] == "ok"] if len(df) else df
     stats = metric_stats(ok, chosen)
     counts = {str(k): int(v) for k, v in df["status"].value_counts().items()} if len(df) else {}

@@ -47,6 +47,7 @@ from typing import Any, Callable
 import numpy as np
 
 from uvms.errors import ConfigError, FileFormatError
+from uvms.validation import decode_utf8
 
 __all__ = ["SweepSpec", "GridAxis", "Distribution", "load_spec", "RunPlan"]
 
@@ -626,11 +627,12 @@ def _parse_random(raw: object) -> tuple[int, tuple[Distribution, ...]]:
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError("spec", f"file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(str(path), None, f"cannot read: {exc}") from None
+    except OSError as exc:
+        raise FileFormatError(str(path), None, f"cannot read: {exc.strerror or exc}") from None
+    text = decode_utf8(data, str(path), ": a sweep spec is UTF-8 TOML")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

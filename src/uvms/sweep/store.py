@@ -32,6 +32,7 @@ import pyarrow.parquet as pq
 
 from uvms import __version__
 from uvms.errors import ConfigError, FileFormatError
+from uvms.validation import decode_utf8
 from uvms.fileio import atomic_path, write_bytes_atomic
 
 __all__ = ["SweepStore", "read_results", "read_manifest", "warn"]
@@ -83,13 +84,7 @@ def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
         data = path.read_bytes()
     except OSError as exc:
         raise FileFormatError(str(path), None, f"cannot read: {exc.strerror or exc}") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise FileFormatError(str(path), line, f"not UTF-8 (byte 0x{data[exc.start]:02x} at column {col}, "
-                              f"offset {exc.start}){hint}") from None
+    text = decode_utf8(data, str(path), hint)
     try:
         manifest = json.loads(text)
     except json.JSONDecodeError as exc:
