@@ -16,7 +16,7 @@ import numpy as np
 from uvms.errors import ConfigError, FileFormatError
 
 __all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
-           "per_dof", "check_choice", "type_name", "decode_utf8"]
+           "per_dof", "check_choice", "check_int", "type_name", "decode_utf8"]
 
 
 def type_name(value: object) -> str:
@@ -310,3 +310,28 @@ def decode_utf8(data: bytes, path: str, hint: str = "", *, bom: bool = False) ->
         col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
         raise FileFormatError(path, line, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
                               f"column {col}, offset {exc.start}){hint}") from None
+
+
+def check_int(field: str, value: object, low: int, high: int | None = None) -> int:
+    """Check that ``value`` is an integer (not a boolean, not a float) in ``[low, high]``.
+
+    Parameters
+    ----------
+    field : str
+        Name used in the error message.
+    value : object
+        The value to check.
+    low : int
+        Smallest value allowed.
+    high : int or None
+        Largest value allowed (``None``: unbounded).
+
+    Returns
+    -------
+    int
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(field, f"must be an integer, got {value!r}",
+                          f"[{low}, {high if high is not None else 'inf'}]")
+    check_range(field, value, low, high)
+    return int(value)

@@ -35,8 +35,8 @@ from uvms.model import model_entry
 from uvms.parts import Registry
 from uvms.sim import (ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant,
                       SimOptions)
-from uvms.sim.simulator import INTEGRATORS, MAX_PERIODS, check_run_size
-from uvms.validation import check_range
+from uvms.sim.simulator import check_run_size
+from uvms.validation import check_int, check_range
 
 TOP_KEYS = ("name", "description", "duration", "seed", "plant", "reference", "controller",
             "disturbance", "noise", "actuator", "sim", "metrics")
@@ -96,20 +96,6 @@ def _keys(table: dict, allowed: tuple[str, ...] | list[str], prefix: str) -> Non
                               ", ".join(sorted(allowed)))
 
 
-def _choice(field: str, value: Any, choices: tuple[str, ...]) -> str:
-    if value not in choices:
-        raise ConfigError(field, f"unknown value {value!r}", ", ".join(choices))
-    return value
-
-
-def _int(field: str, value: Any, low: int, high: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(field, f"must be an integer, got {value!r}",
-                          f"[{low}, {high if high is not None else 'inf'}]")
-    check_range(field, value, low, high)
-    return int(value)
-
-
 def _plant(raw: dict) -> tuple[dict, Any]:
     plant = copy.deepcopy(_table(raw, "plant"))
     entry = model_entry(plant.get("model", "paper-4dof"))
@@ -137,14 +123,8 @@ def _part_table(raw: dict, table: str, n: int) -> tuple[dict, Any]:
 def _sim(raw: dict) -> dict:
     d = {**DEFAULTS["sim"], **_table(raw, "sim")}
     _keys(d, tuple(DEFAULTS["sim"]), "sim")
-    d["substeps"] = _int("sim.substeps", d["substeps"], 1, 1000)
-    d["record_every"] = _int("sim.record_every", d["record_every"], 1, MAX_PERIODS)
-    d["integrator"] = _choice("sim.integrator", d["integrator"], INTEGRATORS)
-    d["rtol"] = check_range("sim.rtol", d["rtol"], 0.0, 1.0, low_open=True)
-    d["atol"] = check_range("sim.atol", d["atol"], 0.0, None, low_open=True)
-    d["divergence_bound"] = check_range("sim.divergence_bound", d["divergence_bound"], 0.0,
-                                        None, low_open=True)
-    return d
+    checked = SimOptions(**d)  # validates and normalises every value
+    return {k: getattr(checked, k) for k in DEFAULTS["sim"]}
 
 
 def _metrics(raw: dict, n: int) -> dict:
@@ -199,7 +179,7 @@ def resolve(raw: dict) -> tuple[dict, Setup]:
     out["description"] = desc
     out["duration"] = check_range("duration", raw.get("duration", DEFAULTS["duration"]), 0.0,
                                   1e6, low_open=True, unit="s")
-    out["seed"] = _int("seed", raw.get("seed", DEFAULTS["seed"]), 0, 2**63 - 1)
+    out["seed"] = check_int("seed", raw.get("seed", DEFAULTS["seed"]), 0, 2**63 - 1)
     out["plant"], plant = _plant(raw)
     n = plant.n
     out["reference"], reference = _part_table(raw, "reference", n)

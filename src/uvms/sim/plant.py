@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.model import NOMINAL_KINDS, entry_of, model_entry
+from uvms.model import entry_of, model_entry
 from uvms.parts import BuildContext, Part
 from uvms.sim.expr import STACK, compile_expression, eval_on_grid, pack_schedules
 
@@ -144,16 +144,13 @@ class Plant(Part):
         -------
         numpy.ndarray
         """
-        if kind not in NOMINAL_KINDS:
-            raise ConfigError("controller.model", f"unknown nominal model {kind!r}",
-                              ", ".join(NOMINAL_KINDS))
-        if kind == "full":
-            return np.array(self.model.p, dtype=np.float64)
         entry = entry_of(self.model)
-        if entry is None:
-            raise ConfigError("controller.model", "the 'rigid' nominal model needs a plant "
+        if entry is not None:
+            return entry.nominal_parameters(self.model, kind)
+        if kind != "full":  # a model outside the registry has no rigid-body variant
+            raise ConfigError("controller.model", f"nominal model {kind!r} needs a plant "
                               "registered in uvms.model.MODELS", "'full'")
-        return entry.nominal_parameters(self.model, kind)
+        return np.array(self.model.p, dtype=np.float64)
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "plant") -> Plant:

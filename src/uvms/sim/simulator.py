@@ -31,7 +31,7 @@ from uvms.sim.environment import NoEnvironment, SineDisturbance
 from uvms.sim.plant import Plant
 from uvms.sim.references import PaperReference, RowsReference
 from uvms.sim.sensors import ExactSensor
-from uvms.validation import check_range
+from uvms.validation import check_int, check_range
 
 __all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size",
            "simulate"]
@@ -181,15 +181,20 @@ class SimOptions:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name, low, high in (("substeps", 1, 1000), ("record_every", 1, None)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ConfigError(f"sim.{name}", f"must be an integer, got {value!r}",
-                                  f"[{low}, {high if high is not None else 'inf'}]")
-            check_range(f"sim.{name}", value, low, high)
-        if self.integrator not in INTEGRATORS:
-            raise ConfigError("sim.integrator", f"unknown integrator {self.integrator!r}",
+        # The one check of these values: the scenario's [sim] table is validated here too.
+        set_ = object.__setattr__
+        set_(self, "substeps", check_int("sim.substeps", self.substeps, 1, 1000))
+        set_(self, "record_every", check_int("sim.record_every", self.record_every, 1,
+                                             MAX_PERIODS))
+        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
+            raise ConfigError("sim.integrator", f"unknown value {self.integrator!r}",
                               ", ".join(INTEGRATORS))
+        set_(self, "rtol", check_range("sim.rtol", self.rtol, 0.0, 1.0, low_open=True))
+        set_(self, "atol", check_range("sim.atol", self.atol, 0.0, None, low_open=True))
+        set_(self, "divergence_bound", check_range("sim.divergence_bound",
+                                                   self.divergence_bound, 0.0, None,
+                                                   low_open=True))
+        set_(self, "seed", check_int("seed", self.seed, 0, 2**63 - 1))
 
 
 @dataclasses.dataclass(frozen=True)
