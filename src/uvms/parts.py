@@ -41,9 +41,9 @@ from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.validation import per_dof
+from uvms.validation import REAL, Range, Spec, per_dof
 
-__all__ = ["KINDS", "RULES", "BuildContext", "Layout", "Part", "PerDof", "Registry", "check_keys"]
+__all__ = ["KINDS", "BuildContext", "Layout", "Part", "PerDof", "Registry", "check_keys"]
 
 #: The kinds of part a closed loop is composed of.
 KINDS = ("plant", "reference", "sensor", "tuner", "controller", "actuator", "environment")
@@ -127,10 +127,6 @@ class Layout:
 EMPTY = Layout()
 
 
-#: How a per-coordinate key is checked: any real number, ``> 0`` or ``>= 0``.
-RULES = ("", "positive", "nonnegative")
-
-
 class PerDof(NamedTuple):
     """A scenario key holding one value per coordinate (a number or a list of ``n``).
 
@@ -140,13 +136,13 @@ class PerDof(NamedTuple):
         The part's dataclass field that receives the tuple of ``n`` values.
     default : float
         Value for every coordinate when the key is not given.
-    rule : str
-        One of :data:`RULES`.
+    rule : Range
+        Range of every value (:data:`uvms.validation.REAL`, ``POSITIVE``, ...).
     """
 
     field: str
     default: float
-    rule: str = ""
+    rule: Range = REAL
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,6 +169,8 @@ class Part:
     #: Other keys, and defaults of keys that are not in :attr:`per_dof`.
     special_keys: ClassVar[tuple[str, ...]] = ()
     special_defaults: ClassVar[dict[str, Any]] = {}
+    #: Declaration of every key that is not in :attr:`per_dof` (its validator uses it).
+    special_specs: ClassVar[dict[str, Spec]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         # One declaration per key: `keys` and `defaults` follow from `special_keys`,
@@ -227,10 +225,39 @@ class Part:
         return {stage: getattr(type(self), attr) for stage, attr in self.stages.items()}
 
     @classmethod
+    def key_specs(cls) -> dict[str, Spec]:
+        """Every key of the part's table (``type`` aside) with its declaration.
+
+        What the key table (:func:`uvms.scenarios.keys.key_table`) lists: the keys of
+        :attr:`per_dof` as ``per_dof`` specs, the others from :attr:`special_specs`.
+
+        Returns
+        -------
+        dict of str to Spec
+
+        Raises
+        ------
+        TypeError
+            A key without a declaration (a programming error of the part).
+        """
+        out: dict[str, Spec] = {}
+        for key in cls.keys:
+            if key in cls.per_dof:
+                d = cls.per_dof[key]
+                out[key] = Spec("per_dof", d.rule, default=d.default)
+            elif key in cls.special_specs:
+                spec = cls.special_specs[key]
+                if spec.default is None and cls.defaults.get(key) is not None:
+                    spec = dataclasses.replace(spec, default=cls.defaults[key])
+                out[key] = spec
+            else:
+                raise TypeError(f"{cls.__name__}: key {key!r} has no Spec in special_specs")
+        return out
+
+    @classmethod
     def _checked(cls, cfg: Mapping[str, Any], n: int, prefix: str, key: str) -> tuple[float, ...]:
-        rule = cls.per_dof[key].rule
         return per_dof(f"{prefix}.{key}", cfg.get(key, cls.defaults[key]), n,
-                       positive=rule == "positive", nonnegative=rule == "nonnegative")
+                       rng=cls.per_dof[key].rule)
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:

@@ -6,6 +6,7 @@ parameter object in the package reports bad input the same way.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -15,7 +16,7 @@ import numpy as np
 
 from uvms.errors import ConfigError, FileFormatError
 
-__all__ = ["check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
+__all__ = ["Range", "Spec", "REAL", "POSITIVE", "NONNEGATIVE", "check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
            "per_dof", "check_choice", "check_int", "type_name", "decode_utf8"]
 
 
@@ -62,7 +63,10 @@ def check_real(field: str, value: object) -> float:
     # TOML's types are the contract: a string is not a number, even one that reads as one.
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigError(field, f"must be a number, got {type_name(value)} {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond the float range
+        x = math.inf
     if not math.isfinite(x):
         raise ConfigError(field, f"must be finite, got {value!r}")
     return x
@@ -98,19 +102,8 @@ def check_range(
     float
         The value as a float.
     """
-    x = check_real(field, value)
-    bad = (
-        (low is not None and (x < low or (low_open and x == low)))
-        or (high is not None and (x > high or (high_open and x == high)))
-    )
-    if bad:
-        lo = "-inf" if low is None else f"{low:g}"
-        hi = "inf" if high is None else f"{high:g}"
-        lb = "(" if (low_open or low is None) else "["
-        rb = ")" if (high_open or high is None) else "]"
-        allowed = f"{lb}{lo}, {hi}{rb}" + (f" {unit}" if unit else "")
-        raise ConfigError(field, f"out of range, got {x:g}", allowed)
-    return x
+    return Range(low=low, high=high, low_open=low_open, high_open=high_open,
+                 unit=unit).check(field, value)
 
 
 def check_positive(field: str, value: object, unit: str = "") -> float:
@@ -217,7 +210,7 @@ def check_state(field: str, value: object, n: int) -> np.ndarray:
 
 
 def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
-            nonnegative: bool = False) -> tuple[float, ...]:
+            nonnegative: bool = False, rng: Range | None = None) -> tuple[float, ...]:
     """Broadcast a scalar or check a list of ``n`` numbers.
 
     Parameters
@@ -230,11 +223,15 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
         Number of coordinates.
     positive, nonnegative : bool
         Require ``> 0`` / ``>= 0``.
+    rng : Range, optional
+        Require every value in this range (instead of ``positive``/``nonnegative``).
 
     Returns
     -------
     tuple of float
     """
+    if rng is not None:
+        positive = nonnegative = False
     if isinstance(value, (list, tuple, np.ndarray)):
         if len(value) != n:
             raise ConfigError(field,
@@ -250,6 +247,8 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
             raise ConfigError(name, f"must be > 0, got {v:g}", "(0, inf)")
         if nonnegative and v < 0:
             raise ConfigError(name, f"must be >= 0, got {v:g}", "[0, inf)")
+        if rng is not None:
+            rng.check(name, v)
     return vals
 
 
@@ -330,8 +329,190 @@ def check_int(field: str, value: object, low: int, high: int | None = None) -> i
     -------
     int
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ConfigError(field, f"must be an integer, got {value!r}",
-                          f"[{low}, {high if high is not None else 'inf'}]")
-    check_range(field, value, low, high)
-    return int(value)
+    return Range(kind="int", low=low, high=high).check(field, value)  # type: ignore[no-any-return]
+
+
+@dataclasses.dataclass(frozen=True)
+class Range:
+    """The type and interval of one number: what a validator checks and the key table lists.
+
+    One declaration per key: the validator calls :meth:`check`, the key table
+    (:func:`uvms.scenarios.keys.key_table`) and the fuzz tests read the bounds.
+
+    Parameters
+    ----------
+    kind : {"real", "int"}
+        A finite float, or an integer (a float such as ``2.0`` is refused).
+    low, high : float or None
+        Bounds; ``None`` means unbounded on that side.
+    low_open, high_open : bool
+        Whether the bound itself is excluded.
+    unit : str
+        Unit, shown in messages.
+    why : str
+        The physical or machine reason for the bounds (reviewed with the table).
+
+    Examples
+    --------
+    >>> Range(low=0.0, low_open=True, high=1e7, unit="kg").allowed()
+    '(0, 1e+07] kg'
+    """
+
+    kind: str = "real"
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    unit: str = ""
+    why: str = ""
+
+    def check(self, field: str, value: object) -> Any:
+        """Return ``value`` as a float (or int) if it lies in the range, else raise.
+
+        Parameters
+        ----------
+        field : str
+            Dotted key for the error message.
+        value : object
+            The value (a boolean or a string is refused).
+
+        Returns
+        -------
+        float or int
+
+        Raises
+        ------
+        ConfigError
+            Naming ``field``, the value and :meth:`allowed`.
+        """
+        if self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise ConfigError(field, f"must be an integer, got {type_name(value)} {value!r}",
+                                  self.allowed())
+            i = int(value)
+            # compared as integers: 2**63 - 1 and 2**63 are one float
+            if not self.contains(i):
+                raise ConfigError(field, f"out of range, got {i}", self.allowed())
+            return i
+        x = check_real(field, value)
+        if not self.contains(x):
+            raise ConfigError(field, f"out of range, got {x:g}", self.allowed())
+        return x
+
+    def contains(self, x: float) -> bool:
+        """Whether the number ``x`` lies in the range."""
+        if self.low is not None and (x < self.low or (self.low_open and x == self.low)):
+            return False
+        return not (self.high is not None and (x > self.high or (self.high_open and x == self.high)))
+
+    def allowed(self) -> str:
+        """The range as it reads in messages and docs: ``"(0, 1e+07] kg"``."""
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        lb = "(" if (self.low_open or self.low is None) else "["
+        rb = ")" if (self.high_open or self.high is None) else "]"
+        text = f"{lb}{lo}, {hi}{rb}" + (" integer" if self.kind == "int" else "")
+        return text + (f" {self.unit}" if self.unit else "")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (bounds as numbers or ``None``)."""
+        return dataclasses.asdict(self)
+
+
+#: Any finite number.
+REAL = Range()
+#: A finite number ``> 0``.
+POSITIVE = Range(low=0.0, low_open=True)
+#: A finite number ``>= 0``.
+NONNEGATIVE = Range(low=0.0)
+
+#: What a key holds, for :class:`Spec` (the key table explains each in words).
+SHAPES = {
+    "number": "one number",
+    "per_dof": "a number for every coordinate, or a list of n numbers",
+    "list": "a list of numbers, one range per entry",
+    "choice": "one of the listed strings",
+    "text": "a string",
+    "coordinates": "a list of coordinate names",
+    "expression": "a string: an expression in t whose values must lie in the range",
+    "fis": "'paper' or the path of a .fis or .fll file",
+    "M_bar": "'model', a number or list of n numbers > 0, or a symmetric positive definite n x n matrix",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """The declaration of one scenario key: its shape, range, choices and default.
+
+    Parameters
+    ----------
+    shape : str
+        One of :data:`SHAPES`.
+    range : Range or tuple of Range or None
+        The numbers' range (``"list"``: one per entry).
+    choices : tuple of str
+        Allowed strings (``"choice"``).
+    default : object
+        Value used when the key is absent (``None``: required, or computed).
+    doc : str
+        One line for the key table.
+    """
+
+    shape: str
+    range: Range | tuple[Range, ...] | None = None
+    choices: tuple[str, ...] = ()
+    default: Any = None
+    doc: str = ""
+
+    def check(self, field: str, value: object, n: int = 1) -> Any:
+        """Check a value of the shapes ``number``, ``per_dof``, ``list``, ``choice``, ``text``.
+
+        Parameters
+        ----------
+        field : str
+            Dotted key for the error message.
+        value : object
+            The value.
+        n : int
+            Number of coordinates (``per_dof``).
+
+        Returns
+        -------
+        float, int, tuple of float or str
+        """
+        if self.shape == "number":
+            return self.range.check(field, value)  # type: ignore[union-attr]
+        if self.shape == "per_dof":
+            return per_dof(field, value, n, rng=self.range)  # type: ignore[arg-type]
+        if self.shape == "list":
+            ranges = self.range
+            assert isinstance(ranges, tuple)
+            v = check_vector(field, value, len(ranges))
+            return tuple(r.check(f"{field}[{i}]", x) for i, (x, r) in enumerate(zip(v, ranges)))
+        if self.shape == "choice":
+            return check_choice(field, value, self.choices)
+        if self.shape == "text":
+            if not isinstance(value, str):
+                raise ConfigError(field, f"must be a string, got {type_name(value)} {value!r}")
+            return value
+        raise TypeError(f"Spec.check does not know shape {self.shape!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        rng = self.range
+        return {"shape": self.shape, "means": SHAPES[self.shape],
+                "range": (None if rng is None else
+                          [r.to_dict() for r in rng] if isinstance(rng, tuple) else rng.to_dict()),
+                "allowed": self.allowed(), "choices": list(self.choices),
+                "default": self.default, "doc": self.doc}
+
+    def allowed(self) -> str:
+        """The allowed values in words."""
+        rng = self.range
+        if self.shape == "choice":
+            return ", ".join(self.choices)
+        if rng is None or self.shape in ("M_bar", "fis", "coordinates"):
+            return SHAPES[self.shape]
+        if isinstance(rng, tuple):
+            return "[" + ", ".join(r.allowed() for r in rng) + "]"
+        return rng.allowed()

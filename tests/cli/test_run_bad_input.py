@@ -94,7 +94,7 @@ def test_runs_beyond_the_documented_size(tmp_path, capsys, overrides, words):
     ("m_l", "log(0*t)", ["plant.schedule.m_l: is -inf"]),
     ("m_l", "1e400", ["plant.schedule.m_l: is inf"]),
     ("m_l", "1/0", ["plant.schedule.m_l: is inf"]),
-    ("E1", "-1", ["plant.schedule.E1: must be >= 0, got -1"]),
+    ("E1", "-1", ["plant.schedule.E1: out of range, got -1 at t = 0 s (allowed: [0, 1e+07] kg)"]),
     ("m_l", "+".join(["t"] * 3000), ["plant.schedule.m_l: expression of 5999 characters"]),
     ("nope", "1 + t", ["plant.schedule.nope: is not a runtime parameter"]),
 ])

@@ -65,7 +65,7 @@ def test_tdc_condition_follows_eq30_for_scalar_mbar():
     [
         (["--mbar", "1,2"], "uvms: error: --mbar: has 2 values (allowed: 1 (gamma) or 4)"),
         (["--mbar", "0.7,x"], "uvms: error: --mbar: not a number: 'x'"),
-        (["--set", "m_l=-3"], "uvms: error: m_l: out of range, got -3 (allowed: (0, inf) kg)"),
+        (["--set", "m_l=-3"], "uvms: error: m_l: out of range, got -3 (allowed: (0, 1e+07] kg)"),
         (["--set", "m_q=1"], "uvms: error: m_q: unknown parameter of paper-4dof"),
         (["--set", "m_l"], "uvms: error: --set: expected NAME=VALUE"),
         (["--samples", "0"], "uvms: error: --samples: got 0"),

@@ -109,7 +109,7 @@ def test_lag_from_a_scenario_and_its_limits():
     # A slow actuator breaks time-delay estimation, which takes the commanded τ(t − L)
     # for the applied one (Eq. 27): the loop diverges.
     assert slow.diverged and not ideal.diverged
-    with pytest.raises(ConfigError, match=r"^actuator.time_constant: must be > 0"):
+    with pytest.raises(ConfigError, match=r"^actuator.time_constant: out of range, got 0 \(allowed: \(0, inf\) s\)"):
         uvms.scenarios.load("paper-fig10", {"actuator.type": "first-order",
                                             "actuator.time_constant": 0.0})
     with pytest.raises(ConfigError, match=r"^actuator.type: unknown actuator 'x'"):

@@ -1,7 +1,7 @@
 """The ``uvms`` command line: a thin layer over the Python API.
 
 Each concern registers its own sub-commands from a module of this package
-(``_model``, ``_fuzzy``, ``_run``, ``_sweep``), so that adding a command does not
+(``_model``, ``_fuzzy``, ``_run``, ``_sweep``, ``_keys``), so that adding a command does not
 touch a central ``if/elif``.  A module exposes ``register(subparsers)`` and sets
 ``func`` on each parser it adds; ``func(args)`` returns the exit status.
 
@@ -22,7 +22,7 @@ from uvms.errors import UVMSError
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
-COMMAND_MODULES = ("_run", "_model", "_fuzzy", "_sweep")
+COMMAND_MODULES = ("_run", "_model", "_fuzzy", "_sweep", "_keys")
 
 
 def build_parser() -> argparse.ArgumentParser:

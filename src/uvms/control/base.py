@@ -30,7 +30,7 @@ import numpy as np
 
 from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry, check_keys
-from uvms.validation import check_range, per_dof, type_name
+from uvms.validation import Range, Spec, per_dof, type_name
 
 __all__ = ["REGISTRY", "Controller", "PerDof", "as_array", "check_keys", "check_period", "per_dof",
            "register", "resolve_mbar"]
@@ -55,6 +55,15 @@ def register(cls: type[Controller]) -> type[Controller]:
     return REGISTRY.register(cls)
 
 
+#: The control period: one sample a second at the slowest; ``L <= 0`` has no meaning.
+PERIOD = Range(low=0.0, low_open=True, high=1.0, unit="s",
+               why="a period; above 1 s the sampled-data loop models no UVMS controller")
+#: Gains, slopes and boundary layers that must be > 0, and those that may be 0.
+GAIN_POSITIVE = Range(low=0.0, low_open=True,
+                      why="a slope or boundary layer of 0 divides by zero or removes the surface")
+GAIN = Range(low=0.0, why="a negative gain turns negative feedback into positive feedback")
+
+
 def check_period(field: str, value: Any) -> float:
     """Check a control period ``L`` in seconds (``0 < L <= 1``).
 
@@ -69,7 +78,7 @@ def check_period(field: str, value: Any) -> float:
     -------
     float
     """
-    return check_range(field, value, 0.0, 1.0, low_open=True, unit="s")
+    return PERIOD.check(field, value)  # type: ignore[no-any-return]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -193,6 +202,12 @@ class Controller(Part):
         kw.update(cls.special_fields(cfg, n, prefix))
         kw.update({d.field: cls._checked(cfg, n, prefix, key) for key, d in cls.per_dof.items()})
         return cls(**kw)
+
+    @classmethod
+    def key_specs(cls) -> dict[str, Spec]:
+        """The keys of the ``[controller]`` table: ``L`` and those of the type (see Part)."""
+        return {"L": Spec("number", PERIOD, default=cls.defaults.get("L", 0.001),
+                          doc="control period"), **super().key_specs()}
 
     @classmethod
     def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:

@@ -14,9 +14,10 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import Controller, PerDof, as_array, register
+from uvms.control.base import GAIN, GAIN_POSITIVE, Controller, PerDof, as_array, register
 from uvms.errors import ConfigError
 from uvms.parts import Layout
+from uvms.validation import Spec
 
 NOMINAL_CHOICES = ("rigid", "full")
 
@@ -73,6 +74,9 @@ def _nominal(field: str, value: Any) -> str:
 class _ModelBased(Controller):
     """A controller whose update uses its nominal model, chosen by the key ``model``."""
 
+    special_specs: ClassVar[dict[str, Spec]] = {
+        "model": Spec("choice", choices=NOMINAL_CHOICES, doc="nominal model of the update")}
+
     @classmethod
     def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
         """``model``: the nominal model, ``"rigid"`` or ``"full"``."""
@@ -116,9 +120,9 @@ class SMC(_ModelBased):
     tunable: ClassVar[bool] = True
     special_keys: ClassVar[tuple[str, ...]] = ("model",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "rigid"}
-    per_dof: ClassVar[dict[str, PerDof]] = {"lambda": PerDof("lam", 5.0, "positive"),
-                                            "K": PerDof("K", 10.0, "nonnegative"),
-                                            "phi": PerDof("phi", 0.1, "positive")}
+    per_dof: ClassVar[dict[str, PerDof]] = {"lambda": PerDof("lam", 5.0, GAIN_POSITIVE),
+                                            "K": PerDof("K", 10.0, GAIN),
+                                            "phi": PerDof("phi", 0.1, GAIN_POSITIVE)}
 
     lam: tuple[float, ...] = ()
     K: tuple[float, ...] = ()
@@ -153,7 +157,7 @@ class PID(Controller):
     layout: ClassVar[Layout] = Layout(integral=lambda n: n)
     tunable: ClassVar[bool] = True
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001}
-    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v, "nonnegative") for k, v in
+    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v, GAIN) for k, v in
                                             (("K_P", 100.0), ("K_I", 10.0), ("K_D", 50.0))}
 
     K_P: tuple[float, ...] = ()
@@ -189,8 +193,8 @@ class ComputedTorque(_ModelBased):
     step: ClassVar[Any] = ctc_step
     special_keys: ClassVar[tuple[str, ...]] = ("model",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "full"}
-    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, "nonnegative"),
-                                            "k_P": PerDof("k_P", 5.0, "nonnegative")}
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN),
+                                            "k_P": PerDof("k_P", 5.0, GAIN)}
 
     k_D: tuple[float, ...] = ()
     k_P: tuple[float, ...] = ()

@@ -29,9 +29,10 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import Controller, PerDof, as_array, register, resolve_mbar
+from uvms.control.base import GAIN, GAIN_POSITIVE, Controller, PerDof, as_array, register, resolve_mbar
 from uvms.errors import ConfigError
 from uvms.parts import Layout
+from uvms.validation import POSITIVE, Spec
 
 #: State of the conventional TDC (one definition: offsets are packed into ``cp``).
 TDC_LAYOUT = Layout(q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n, count=1,
@@ -155,8 +156,10 @@ class TDC(Controller):
     step: ClassVar[Any] = tdc_step
     special_keys: ClassVar[tuple[str, ...]] = ("M_bar",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model"}
-    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, "nonnegative"),
-                                            "k_P": PerDof("k_P", 5.0, "nonnegative")}
+    special_specs: ClassVar[dict[str, Spec]] = {
+        "M_bar": Spec("M_bar", POSITIVE, default="model", doc="the constant M̄ of Eq. 22")}
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN),
+                                            "k_P": PerDof("k_P", 5.0, GAIN)}
 
     M_bar: Any = "model"
     k_D: tuple[float, ...] = ()
@@ -204,9 +207,9 @@ class TDCTSMPID(TDC):
     step: ClassVar[Any] = tdc_tsm_pid_step
     tunable: ClassVar[bool] = True
     per_dof: ClassVar[dict[str, PerDof]] = {
-        **TDC.per_dof, "lambda1": PerDof("lambda1", 5.0, "positive"),
-        "phi": PerDof("phi", 0.1, "positive"), "N1": PerDof("N1", 10.0, "nonnegative"),
-        "N2": PerDof("N2", 10.0, "nonnegative")}
+        **TDC.per_dof, "lambda1": PerDof("lambda1", 5.0, GAIN_POSITIVE),
+        "phi": PerDof("phi", 0.1, GAIN_POSITIVE), "N1": PerDof("N1", 10.0, GAIN),
+        "N2": PerDof("N2", 10.0, GAIN)}
 
     lambda1: tuple[float, ...] = ()
     phi: tuple[float, ...] = ()

@@ -31,11 +31,12 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from uvms.control.base import REGISTRY, Controller, as_array, check_keys, per_dof
+from uvms.control.base import REGISTRY, Controller, as_array, check_keys
 from uvms.errors import ConfigError
 from uvms.fuzzy import load_fis, paper_fis
 from uvms.fuzzy.table import SurfaceTable, surface_table, table_eval
 from uvms.parts import BuildContext, Layout, Part, Registry
+from uvms.validation import POSITIVE, Range, Spec
 
 __all__ = ["FUZZY_LAYOUT", "SURFACES", "TUNERS", "FuzzyGainTuner", "SurfaceTable",
            "fuzzy_inputs", "resolve_fis", "surface_table", "table_eval"]
@@ -137,6 +138,15 @@ class FuzzyGainTuner(Part):
     keys: ClassVar[tuple[str, ...]] = ("fis", "lambda", "s_scale", "sdot_scale", "surface")
     defaults: ClassVar[dict[str, Any]] = {"fis": "paper", "s_scale": 5.0, "sdot_scale": 50.0,
                                           "surface": "exact"}
+    special_specs: ClassVar[dict[str, Spec]] = {
+        "fis": Spec("fis", default="paper", doc="the fuzzy system"),
+        "lambda": Spec("per_dof", Range(low=0.0, low_open=True, unit="1/s"),
+                       doc="slope of the surface fed to the FIS (default: the controller's)"),
+        "s_scale": Spec("per_dof", POSITIVE, default=5.0, doc="s is divided by it, then clipped"),
+        "sdot_scale": Spec("per_dof", POSITIVE, default=50.0,
+                           doc="ṡ is divided by it, then clipped"),
+        "surface": Spec("choice", choices=SURFACES, default="exact",
+                        doc="exact Mamdani kernel, or its 401 x 401 table")}
     layout: ClassVar[Layout] = FUZZY_LAYOUT
     #: Features per coordinate fed to the kernel: (s, ṡ).
     features: ClassVar[int] = 2
@@ -151,7 +161,7 @@ class FuzzyGainTuner(Part):
     def __post_init__(self) -> None:
         if self.fis is None:
             object.__setattr__(self, "fis", resolve_fis("paper"))
-        _surface("controller.tuner.surface", self.surface)
+        self.special_specs["surface"].check("controller.tuner.surface", self.surface)
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
         """Parameter tuple ``tp`` of :func:`fuzzy_inputs`: ``(λ, s_scale, ṡ_scale, offsets)``."""
@@ -241,23 +251,19 @@ class FuzzyGainTuner(Part):
         if not isinstance(fis_name, str):
             raise ConfigError(f"{prefix}.fis", f"must be a string, got {fis_name!r}",
                               "'paper' or a .fis/.fll path")
+        spec = cls.special_specs
         lam_default = (controller.surface_lambda if controller is not None else None) or 5.0
         lam_value = cfg.get("lambda", list(lam_default) if isinstance(lam_default, tuple)
                             else lam_default)
         return cls(
             fis=resolve_fis(fis_name, f"{prefix}.fis"),
-            lam=per_dof(f"{prefix}.lambda", lam_value, n, positive=True),
-            s_scale=per_dof(f"{prefix}.s_scale", cfg.get("s_scale", cls.defaults["s_scale"]), n,
-                            positive=True),
-            sdot_scale=per_dof(f"{prefix}.sdot_scale",
-                               cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n,
-                               positive=True),
+            lam=spec["lambda"].check(f"{prefix}.lambda", lam_value, n),
+            s_scale=spec["s_scale"].check(f"{prefix}.s_scale",
+                                          cfg.get("s_scale", cls.defaults["s_scale"]), n),
+            sdot_scale=spec["sdot_scale"].check(f"{prefix}.sdot_scale",
+                                                cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n),
             fis_name=fis_name,
-            surface=_surface(f"{prefix}.surface", cfg.get("surface", cls.defaults["surface"])),
+            surface=spec["surface"].check(f"{prefix}.surface",
+                                          cfg.get("surface", cls.defaults["surface"])),
         )
 
-
-def _surface(field: str, value: Any) -> str:
-    if not isinstance(value, str) or value not in SURFACES:
-        raise ConfigError(field, f"unknown value {value!r}", ", ".join(SURFACES))
-    return value

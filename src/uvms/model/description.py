@@ -18,15 +18,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from uvms.errors import ConfigError
 from uvms.validation import (
+    Range,
+    Spec,
     check_choice,
-    check_nonnegative,
-    check_positive,
     check_real,
     check_vector,
 )
@@ -50,6 +51,8 @@ MAX_DRAG = 1e9          # quadratic/linear drag coefficients (d_t, d1, d2, F_i)
 MAX_CD = 100.0          # cross-flow drag coefficient c_d (dimensionless)
 MAX_RHO = 2e4           # kg/m^3: water density (0 = in vacuo)
 MAX_G = 100.0           # m/s^2: gravity
+#: Gauss–Legendre points per link for the strip drag.
+GAUSS_POINTS = Range(kind="int", low=1, high=20, why="quadrature points per link")
 #: Smallest singular value of the arm's rotation constraints (dimensionless, see
 #: :func:`spinning_joints`) below which a rod counts as lying along its joint axis.
 AXIS_TOL = 1e-6
@@ -59,13 +62,31 @@ def _set(obj: Any, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
 
+def physical(high: float, unit: str = "", *, positive: bool = True) -> Range:
+    """The range ``(0, high]`` (or ``[0, high]``) of a physical parameter.
+
+    Parameters
+    ----------
+    high : float
+        Upper bound (one of the ``MAX_*`` constants of this module).
+    unit : str
+        Unit shown in messages and the key table.
+    positive : bool
+        ``True``: ``value > 0``; ``False``: ``value >= 0``.
+
+    Returns
+    -------
+    Range
+    """
+    # Why these bounds: docs/model.md, "Parameter ranges" (the key table links there).
+    return Range(low=0.0, low_open=positive, high=high, unit=unit)
+
+
 def check_physical(field: str, value: object, high: float, unit: str = "", *,
                    positive: bool = True) -> float:
     """Check ``0 < value <= high`` (or ``0 <= value <= high``) and return it as a float.
 
-    The lower bound is checked (and reported) first, as by
-    :func:`uvms.validation.check_positive`; a value above ``high`` is refused with the
-    whole range in the message, e.g. ``m_l: out of range, got 1e+308 (allowed:
+    The message gives the whole range, e.g. ``m_l: out of range, got 1e+308 (allowed:
     (0, 1e+07] kg)``.
 
     Parameters
@@ -85,12 +106,27 @@ def check_physical(field: str, value: object, high: float, unit: str = "", *,
     -------
     float
     """
-    x = (check_positive if positive else check_nonnegative)(field, value, unit)
-    if x > high:
-        lb = "(" if positive else "["
-        raise ConfigError(field, f"out of range, got {x:g}",
-                          f"{lb}0, {high:g}]" + (f" {unit}" if unit else ""))
-    return x
+    return physical(high, unit, positive=positive).check(field, value)  # type: ignore[no-any-return]
+
+
+def check_fields(obj: Any, ranges: Mapping[str, Range | tuple[Range, ...]]) -> None:
+    """Check (and normalise to float) the fields of a frozen parameter dataclass.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        Its fields named in ``ranges``; a field that is ``None`` (computed) is skipped.
+    ranges : mapping
+        Field -> its :class:`Range`, or a tuple of ranges for a vector field.
+    """
+    for name, rng in ranges.items():
+        value = getattr(obj, name)
+        if value is None:
+            continue
+        if isinstance(rng, tuple):
+            _set(obj, name, Spec("list", rng).check(name, value))
+        else:
+            _set(obj, name, rng.check(name, value))
 
 
 def check_physical_vector(field: str, value: object, highs: tuple[float, ...],
@@ -361,10 +397,7 @@ class UVMSDescription:
         check_choice("euler", self.euler, tuple(EULER_AXES))
         _set(self, "rho", check_physical("rho", self.rho, MAX_RHO, "kg/m^3", positive=False))
         _set(self, "g", check_physical("g", self.g, MAX_G, "m/s^2", positive=False))
-        if (isinstance(self.gauss_points, bool) or not isinstance(self.gauss_points, int)
-                or not 1 <= self.gauss_points <= 20):
-            raise ConfigError("gauss_points", f"must be an integer, got {self.gauss_points!r}",
-                              "1..20")
+        GAUSS_POINTS.check("gauss_points", self.gauss_points)
         rotations = [c for c in self.coordinates if c in VEHICLE_COORDINATES[3:]]
         if self.vehicle.inertia is None and self.rho == 0.0 and rotations:
             # Eq. 3 models the sphere with the density of the water: no water, no

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 from uvms.errors import ConfigError
 from uvms.model.description import (
@@ -22,11 +22,11 @@ from uvms.model.description import (
     MAX_MASS,
     MAX_RHO,
     RESTORING_CHOICES,
-    check_physical,
-    check_physical_vector,
+    check_fields,
+    physical,
 )
 from uvms.model.model import Model, get_structure
-from uvms.validation import check_choice
+from uvms.validation import Range, check_choice
 
 #: Modules whose code the 4-DOF derivation runs (beyond
 #: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
@@ -83,27 +83,27 @@ class Paper4DOFParams:
     energy: str = "exact"
     restoring: str = "full"
 
+    #: Physical range of every numeric field (docs/model.md, "Parameter ranges"); the
+    #: validator below and the key table (``uvms keys``) read it.
+    RANGES: ClassVar[dict[str, Range | tuple[Range, ...]]] = {
+        "m_v": physical(MAX_MASS, "kg"), "m_l": physical(MAX_MASS, "kg"),
+        "l_v": physical(MAX_LENGTH, "m"), "l_l": physical(MAX_LENGTH, "m"),
+        "dia": physical(MAX_LENGTH, "m"),
+        "E": (physical(MAX_MASS, "kg", positive=False),) * 2
+        + (physical(MAX_INERTIA, "kg m^2", positive=False),) * 2,
+        "F": (physical(MAX_DRAG, "kg/m", positive=False),) * 2
+        + (physical(MAX_DRAG, "kg m^2", positive=False),) * 2,
+        "rho": physical(MAX_RHO, "kg/m^3", positive=False),
+        "g": physical(MAX_G, "m/s^2", positive=False),
+        "I_v": physical(MAX_INERTIA, "kg m^2")}
+
     def __post_init__(self) -> None:
         check_choice("energy", self.energy, ENERGY_CHOICES)
         check_choice("restoring", self.restoring, RESTORING_CHOICES)
-        set_ = object.__setattr__
-        # Physical ranges: docs/model.md, "Parameter ranges".  With m_v, m_l, l_l > 0
-        # and I_v + E[2] > 0, M(q) is positive definite for every q (no structural
-        # singularity): the joint always carries m_l l_l²/4 + I_l (or E[3]).
-        set_(self, "m_v", check_physical("m_v", self.m_v, MAX_MASS, "kg"))
-        set_(self, "m_l", check_physical("m_l", self.m_l, MAX_MASS, "kg"))
-        set_(self, "l_v", check_physical("l_v", self.l_v, MAX_LENGTH, "m"))
-        set_(self, "l_l", check_physical("l_l", self.l_l, MAX_LENGTH, "m"))
-        set_(self, "dia", check_physical("dia", self.dia, MAX_LENGTH, "m"))
-        set_(self, "E", check_physical_vector("E", self.E, (MAX_MASS,) * 2 + (MAX_INERTIA,) * 2,
-                                              ("kg", "kg", "kg m^2", "kg m^2")))
-        set_(self, "F", check_physical_vector("F", self.F, (MAX_DRAG,) * 4,
-                                              ("kg/m", "kg/m", "kg m^2", "kg m^2")))
-        set_(self, "rho", check_physical("rho", self.rho, MAX_RHO, "kg/m^3", positive=False))
-        set_(self, "g", check_physical("g", self.g, MAX_G, "m/s^2", positive=False))
-        if self.I_v is not None:
-            set_(self, "I_v", check_physical("I_v", self.I_v, MAX_INERTIA, "kg m^2"))
-        elif self.rho == 0.0 and self.E[2] == 0.0:
+        # With m_v, m_l, l_l > 0 and I_v + E[2] > 0, M(q) is positive definite for every q
+        # (no structural singularity): the joint always carries m_l l_l²/4 + I_l (or E[3]).
+        check_fields(self, self.RANGES)
+        if self.I_v is None and self.rho == 0.0 and self.E[2] == 0.0:
             raise ConfigError("I_v", "is zero by Eq. 3 when rho = 0; give I_v or E[2] > 0",
                               f"(0, {MAX_INERTIA:g}] kg m^2")
 

@@ -13,22 +13,27 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 from uvms.errors import ConfigError
 from uvms.model.description import (
     MAX_CD,
     MAX_DRAG,
     MAX_G,
+    MAX_INERTIA,
     MAX_LENGTH,
     MAX_MASS,
     MAX_RHO,
+    MAX_VOLUME,
     DHLink,
     Mount,
     UVMSDescription,
     Vehicle,
-    check_physical,
+    GAUSS_POINTS,
+    check_fields,
+    physical,
 )
+from uvms.validation import Range
 from uvms.model.factory import build_model
 from uvms.model.model import Model
 
@@ -98,18 +103,33 @@ class Paper8DOFParams:
     gauss_points: int = 5
     euler: str = "zyx"
 
+    #: Physical range of every numeric field (docs/model.md, "Parameter ranges"); the
+    #: validator below and the key table (``uvms keys``) read it.
+    RANGES: ClassVar[dict[str, Range | tuple[Range, ...]]] = {
+        "m_v": physical(MAX_MASS, "kg"), "l_v": physical(MAX_LENGTH, "m"),
+        "m_d": physical(MAX_MASS, "kg"), "d_v": physical(MAX_LENGTH, "m"),
+        "m_l": physical(MAX_MASS, "kg"), "l_l": physical(MAX_LENGTH, "m"),
+        "dia1": physical(MAX_LENGTH, "m"), "dia2": physical(MAX_LENGTH, "m"),
+        "c_d": physical(MAX_CD, positive=False), "d_t": physical(MAX_DRAG, "kg/m", positive=False),
+        "d1": physical(MAX_DRAG, "kg m^2", positive=False),
+        "d2": physical(MAX_DRAG, "kg m^2/s", positive=False),
+        "rho": physical(MAX_RHO, "kg/m^3", positive=False),
+        "g": physical(MAX_G, "m/s^2", positive=False),
+        "gauss_points": GAUSS_POINTS}
+    #: Ranges of the runtime parameters that are not fields (``plant.schedule`` keys):
+    #: the fields they stand for, and the derived inertias, volume and added masses.
+    RUNTIME_RANGES: ClassVar[dict[str, Range]] = {
+        "a_d": RANGES["d_v"], "a_l": RANGES["l_l"], "dia_d": RANGES["dia1"],
+        "dia_l": RANGES["dia2"], "cd_d": RANGES["c_d"], "cd_l": RANGES["c_d"],
+        "d_d": Range(low=-MAX_LENGTH, high=MAX_LENGTH, unit="m"),
+        "d_l": Range(low=-MAX_LENGTH, high=MAX_LENGTH, unit="m"),
+        "V_v": physical(MAX_VOLUME, "m^3", positive=False),
+        **{f"I_{a}": physical(MAX_INERTIA, "kg m^2") for a in "xyz"},
+        **{f"A{i}": physical(MAX_MASS, "kg", positive=False) for i in (1, 2, 3)},
+        **{f"A{i}": physical(MAX_INERTIA, "kg m^2", positive=False) for i in (4, 5, 6)}}
+
     def __post_init__(self) -> None:
-        # Physical ranges: docs/model.md, "Parameter ranges".
-        for name, high, unit in (("m_v", MAX_MASS, "kg"), ("l_v", MAX_LENGTH, "m"),
-                                 ("m_d", MAX_MASS, "kg"), ("d_v", MAX_LENGTH, "m"),
-                                 ("m_l", MAX_MASS, "kg"), ("l_l", MAX_LENGTH, "m"),
-                                 ("dia1", MAX_LENGTH, "m"), ("dia2", MAX_LENGTH, "m")):
-            object.__setattr__(self, name, check_physical(name, getattr(self, name), high, unit))
-        for name, high, unit in (("c_d", MAX_CD, ""), ("d_t", MAX_DRAG, "kg/m"),
-                                 ("d1", MAX_DRAG, "kg m^2"), ("d2", MAX_DRAG, "kg m^2/s"),
-                                 ("rho", MAX_RHO, "kg/m^3"), ("g", MAX_G, "m/s^2")):
-            object.__setattr__(self, name, check_physical(name, getattr(self, name), high, unit,
-                                                          positive=False))
+        check_fields(self, self.RANGES)
         # validates the rest (switches, active coordinates); both links have a > 0, so
         # no structural singularity (description.spinning_joints) can occur.
         self.description()

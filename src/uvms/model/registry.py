@@ -22,6 +22,7 @@ from uvms.model.model import Model
 from uvms.model.description import ENERGY_CHOICES, EULER_AXES, RESTORING_CHOICES
 from uvms.model.paper4 import Paper4DOFParams, paper_4dof
 from uvms.model.paper8 import Paper8DOFParams, paper_8dof
+from uvms.validation import NONNEGATIVE, Range, Spec
 
 #: Nominal-model variants a model-based controller may ask for.
 NOMINAL_KINDS = ("full", "rigid")
@@ -69,6 +70,72 @@ class ModelEntry:
         """Every key a ``[plant]`` table may give for this model (structural ones included)."""
         fields = tuple(f.name for f in dataclasses.fields(self.params))
         return tuple(dict.fromkeys((*self.structural, *fields)))
+
+    def key_specs(self) -> dict[str, Spec]:
+        """Every parameter key of a ``[plant]`` table for this model, with its declaration.
+
+        Choices of the structural keys, and the parameter class's ``RANGES`` (the ranges
+        its validator checks).
+
+        Returns
+        -------
+        dict of str to Spec
+        """
+        fields = {f.name: f for f in dataclasses.fields(self.params)}
+        ranges: Mapping[str, Any] = getattr(self.params, "RANGES", {})
+        out: dict[str, Spec] = {}
+        for key in self.parameter_keys:
+            default = fields[key].default if key in fields else None
+            choices = self.structural.get(key)
+            if choices:
+                out[key] = Spec("choice", choices=choices, default=default)
+            elif key in ranges:
+                rng = ranges[key]
+                out[key] = Spec("list" if isinstance(rng, tuple) else "number", rng,
+                                default=list(default) if isinstance(default, tuple) else default)
+            elif key == "active":
+                out[key] = Spec("coordinates", choices=self.coordinates, default=None,
+                                doc="active coordinates (others locked at 0); none: all")
+            else:
+                raise TypeError(f"{self.params.__name__}.{key} has no declared range")
+        return out
+
+    def runtime_names(self) -> tuple[str, ...]:
+        """Names of the runtime parameters (``plant.schedule`` keys) of the default model.
+
+        Returns
+        -------
+        tuple of str
+        """
+        return tuple(self.params().runtime_values())
+
+    def runtime_range(self, name: str) -> Range:
+        """The range a runtime parameter's schedule must stay in: its constant form's.
+
+        A field of the parameter class (``m_l``) or an element of one (``E1`` is
+        ``E[0]``) has the field's range; a derived value (the 8-DOF ``V_v``) must be
+        ``>= 0``.
+
+        Parameters
+        ----------
+        name : str
+            Runtime parameter name.
+
+        Returns
+        -------
+        Range
+        """
+        ranges: Mapping[str, Any] = getattr(self.params, "RANGES", {})
+        rng = ranges.get(name, getattr(self.params, "RUNTIME_RANGES", {}).get(name))
+        if isinstance(rng, Range):
+            return rng
+        found = re.fullmatch(r"(.*?)(\d+)", name)
+        if found and isinstance(ranges.get(found.group(1)), tuple):
+            entries = ranges[found.group(1)]
+            i = int(found.group(2)) - 1
+            if 0 <= i < len(entries):
+                return entries[i]  # type: ignore[no-any-return]
+        return NONNEGATIVE
 
     def is_angular(self, coordinate: str) -> bool:
         """Whether a coordinate of this model is an angle [rad].
@@ -129,6 +196,7 @@ class ModelEntry:
         """
         if not math.isfinite(value):
             raise ConfigError(field, f"is {value}", "finite values")
+        self.runtime_range(name).check(field, value)
         params = model.params
         fields = {f.name: f for f in dataclasses.fields(params)}
         found = re.fullmatch(r"(.*?)(\d+)", name)
@@ -142,9 +210,7 @@ class ModelEntry:
             if 0 <= i < len(vec):
                 vec[i] = value
                 change = {found.group(1): tuple(vec)}
-        if change is None:
-            if value < 0.0:
-                raise ConfigError(field, f"is {value:g}", "[0, inf)")
+        if change is None:  # a derived value: its range was all there was to check
             return
         try:
             dataclasses.replace(params, **change)

@@ -29,14 +29,13 @@ import dataclasses
 from typing import Any
 
 from uvms.control import REGISTRY, TUNERS, build_controller, build_tuner, tuner_type
-from uvms.control.base import per_dof
 from uvms.errors import ConfigError
-from uvms.model import model_entry
+from uvms.model import MODELS, model_entry
 from uvms.parts import Registry
 from uvms.sim import (ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant,
                       SimOptions)
-from uvms.sim.simulator import check_run_size
-from uvms.validation import check_int, check_range
+from uvms.sim.simulator import METRIC_SPECS, SEED, SIM_SPECS, check_run_size
+from uvms.validation import Range, Spec
 
 TOP_KEYS = ("name", "description", "duration", "seed", "plant", "reference", "controller",
             "disturbance", "noise", "actuator", "sim", "metrics")
@@ -49,13 +48,29 @@ PART_TABLES: dict[str, tuple[Registry, str]] = {
     "actuator": (ACTUATORS, "ideal"),
 }
 
+#: Largest duration of a run [s] (11.6 days of simulated time).
+MAX_DURATION = 1e6
+#: The top-level keys (the tables aside): what :func:`resolve` checks them with.
+TOP_SPECS: dict[str, Spec] = {
+    "name": Spec("text", default="scenario", doc="the run's name (the file stem when loaded)"),
+    "description": Spec("text", default="", doc="free text"),
+    "duration": Spec("number", Range(low=0.0, low_open=True, high=MAX_DURATION, unit="s",
+                                     why="simulated time; at least one control period"),
+                     default=10.0, doc="simulated time"),
+    "seed": Spec("number", SEED, default=0, doc="seed of the run's random draws"),
+}
+
+#: The ``[plant]`` keys every model has (its parameters: ``ModelEntry.key_specs``).
+PLANT_SPECS: dict[str, Spec] = {
+    "model": Spec("choice", choices=tuple(MODELS), default="paper-4dof", doc="the plant model"),
+    "q0": Spec("per_dof", Range(unit="m or rad"), default=0.0, doc="initial position"),
+    "qd0": Spec("per_dof", Range(unit="m/s or rad/s"), default=0.0, doc="initial velocity"),
+}
+
 DEFAULTS: dict[str, Any] = {
-    "description": "",
-    "duration": 10.0,
-    "seed": 0,
-    "sim": {"substeps": 4, "record_every": 1, "integrator": "rk4", "rtol": 1e-10,
-            "atol": 1e-12, "divergence_bound": 1000.0},
-    "metrics": {"transient": 5.0, "settling_band": 0.02},
+    **{k: s.default for k, s in TOP_SPECS.items() if k != "name"},
+    "sim": {k: s.default for k, s in SIM_SPECS.items()},
+    "metrics": {k: s.default for k, s in METRIC_SPECS.items()},
 }
 
 
@@ -98,7 +113,7 @@ def _keys(table: dict, allowed: tuple[str, ...] | list[str], prefix: str) -> Non
 
 def _plant(raw: dict) -> tuple[dict, Any]:
     plant = copy.deepcopy(_table(raw, "plant"))
-    entry = model_entry(plant.get("model", "paper-4dof"))
+    entry = model_entry(plant.get("model", PLANT_SPECS["model"].default))
     plant["model"] = entry.name
     _keys(plant, ["model", "q0", "qd0", "schedule", *entry.parameter_keys], "plant")
     sched = plant.get("schedule", {})
@@ -106,8 +121,7 @@ def _plant(raw: dict) -> tuple[dict, Any]:
         raise ConfigError("plant.schedule", "must be a table of parameter = \"expression in t\"")
     model = entry.build(plant)
     for key in ("q0", "qd0"):
-        plant[key] = list(per_dof(f"plant.{key}", plant[key], model.n)) if key in plant \
-            else [0.0] * model.n
+        plant[key] = list(PLANT_SPECS[key].check(f"plant.{key}", plant.get(key, 0.0), model.n))
     plant["schedule"] = dict(sched)
     return plant, Plant(model=model, schedules=plant["schedule"])
 
@@ -131,8 +145,8 @@ def _metrics(raw: dict, n: int) -> dict:
     d = {**DEFAULTS["metrics"], **_table(raw, "metrics")}
     _keys(d, tuple(DEFAULTS["metrics"]), "metrics")
     # A transient beyond the duration is allowed: the after-transient metrics are then None.
-    d["transient"] = check_range("metrics.transient", d["transient"], 0.0, None, unit="s")
-    band = per_dof("metrics.settling_band", d["settling_band"], n, positive=True)
+    d["transient"] = METRIC_SPECS["transient"].check("metrics.transient", d["transient"])
+    band = METRIC_SPECS["settling_band"].check("metrics.settling_band", d["settling_band"], n)
     d["settling_band"] = list(band) if isinstance(d["settling_band"], list) else band[0]
     return d
 
@@ -169,17 +183,10 @@ def resolve(raw: dict) -> tuple[dict, Setup]:
         raise ConfigError("scenario", f"must be a table, got {type(raw).__name__}")
     _keys(raw, TOP_KEYS, "")
     out: dict[str, Any] = {}
-    name = raw.get("name", "scenario")
-    if not isinstance(name, str) or not name:
-        raise ConfigError("name", f"must be a non-empty string, got {name!r}")
-    out["name"] = name
-    desc = raw.get("description", DEFAULTS["description"])
-    if not isinstance(desc, str):
-        raise ConfigError("description", f"must be a string, got {desc!r}")
-    out["description"] = desc
-    out["duration"] = check_range("duration", raw.get("duration", DEFAULTS["duration"]), 0.0,
-                                  1e6, low_open=True, unit="s")
-    out["seed"] = check_int("seed", raw.get("seed", DEFAULTS["seed"]), 0, 2**63 - 1)
+    for key, spec in TOP_SPECS.items():
+        out[key] = spec.check(key, raw.get(key, spec.default))
+    if not out["name"]:
+        raise ConfigError("name", "must be a non-empty string, got ''")
     out["plant"], plant = _plant(raw)
     n = plant.n
     out["reference"], reference = _part_table(raw, "reference", n)
@@ -192,7 +199,7 @@ def resolve(raw: dict) -> tuple[dict, Setup]:
     L = float(out["controller"]["L"])
     if out["duration"] < L:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)",
-                          f"[{L:g}, 1e6] s")
+                          f"[{L:g}, {MAX_DURATION:g}] s")
     # Refused here, before anything is written, rather than when the run allocates.
     check_run_size(n, L, out["duration"], out["sim"]["record_every"],
                    noisy=getattr(sensor, "draws_noise", False))

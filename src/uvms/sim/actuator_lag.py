@@ -24,6 +24,7 @@ import numba as nb
 import numpy as np
 
 from uvms.parts import BuildContext, Layout, PerDof
+from uvms.validation import Range
 from uvms.sim.actuators import ACTUATORS, Actuator
 
 __all__ = ["FirstOrderLag", "lag_commit", "lag_output"]
@@ -58,7 +59,7 @@ class FirstOrderLag(Actuator):
 
     type_name: ClassVar[str] = "first-order"
     per_dof: ClassVar[dict[str, PerDof]] = {
-        "time_constant": PerDof("time_constant", 0.05, "positive")}
+        "time_constant": PerDof("time_constant", 0.05, Range(low=0.0, low_open=True, unit="s"))}
     layout: ClassVar[Layout] = Layout(applied=lambda n: n)
     output: ClassVar[Any] = lag_output
     commit: ClassVar[Any] = lag_commit

@@ -18,6 +18,7 @@ import numba as nb
 import numpy as np
 
 from uvms.parts import BuildContext, Part, PerDof, Registry
+from uvms.validation import Range
 
 __all__ = ["Environment", "ENVIRONMENTS", "NoEnvironment", "SineDisturbance", "no_force", "sine_force"]
 
@@ -73,8 +74,9 @@ class SineDisturbance(Environment):
 
     type_name: ClassVar[str] = "sine"
     per_dof: ClassVar[dict[str, PerDof]] = {
-        "amplitude": PerDof("amplitude", 1.0), "frequency": PerDof("frequency", 4.0, "nonnegative"),
-        "phase": PerDof("phase", 0.0)}
+        "amplitude": PerDof("amplitude", 1.0, Range(unit="N or N m")),
+        "frequency": PerDof("frequency", 4.0, Range(low=0.0, unit="Hz")),
+        "phase": PerDof("phase", 0.0, Range(unit="rad"))}
 
     force: ClassVar[Any] = sine_force
 

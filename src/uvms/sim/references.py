@@ -20,6 +20,7 @@ import numpy as np
 
 from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry
+from uvms.validation import Range
 
 __all__ = ["REFERENCES", "PAPER_REFERENCE", "ComponentsReference", "PaperReference",
            "RowsReference", "reference_eval", "reference_rows"]
@@ -37,6 +38,8 @@ PAPER_REFERENCE = {
 }
 COMPONENTS = {"offset": 0.0, "amplitude": 0.0, "omega": 0.0, "phase": 0.0, "rise": 0.0,
               "rise_time": 0.0}
+COMPONENT_UNITS = {"offset": "m or rad", "amplitude": "m or rad", "omega": "rad/s",
+                   "phase": "rad", "rise": "m or rad", "rise_time": "s (<= 0: no rise)"}
 
 
 @nb.njit(cache=True, inline="always")
@@ -115,7 +118,8 @@ class ComponentsReference(_Rows):
     """
 
     type_name: ClassVar[str] = "components"
-    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v) for k, v in COMPONENTS.items()}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        k: PerDof(k, v, Range(unit=COMPONENT_UNITS[k])) for k, v in COMPONENTS.items()}
 
     offset: tuple[float, ...] = ()
     amplitude: tuple[float, ...] = ()

@@ -17,6 +17,10 @@ import numba as nb
 import numpy as np
 
 from uvms.parts import BuildContext, Part, PerDof, Registry
+from uvms.validation import Range
+
+#: A standard deviation: >= 0, in the coordinate's unit (m or rad, m/s or rad/s).
+STD = Range(low=0.0, unit="m or rad (per second for qd)")
 
 __all__ = ["Sensor", "SENSORS", "ExactSensor", "GaussianNoise", "exact_measure", "noisy_measure"]
 
@@ -76,8 +80,8 @@ class GaussianNoise(Sensor):
     """
 
     type_name: ClassVar[str] = "gaussian"
-    per_dof: ClassVar[dict[str, PerDof]] = {"q_std": PerDof("q_std", 0.0, "nonnegative"),
-                                            "qd_std": PerDof("qd_std", 0.0, "nonnegative")}
+    per_dof: ClassVar[dict[str, PerDof]] = {"q_std": PerDof("q_std", 0.0, STD),
+                                            "qd_std": PerDof("qd_std", 0.0, STD)}
 
     measure: ClassVar[Any] = noisy_measure
     #: Draws one noise row per control period before the run (counted in the run's memory).

@@ -31,7 +31,7 @@ from uvms.sim.environment import NoEnvironment, SineDisturbance
 from uvms.sim.plant import Plant
 from uvms.sim.references import PaperReference, RowsReference
 from uvms.sim.sensors import ExactSensor
-from uvms.validation import check_int, check_range
+from uvms.validation import POSITIVE, Range, Spec
 
 __all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size",
            "simulate"]
@@ -146,6 +146,33 @@ class Result:
         return flatten(self.metrics)
 
 
+#: The seed of a run's random draws.
+SEED = Range(kind="int", low=0, high=2**63 - 1, why="a seed of numpy's Generator (int64)")
+#: The keys of a scenario's ``[sim]`` table: what :class:`SimOptions` checks them with.
+SIM_SPECS: dict[str, Spec] = {
+    "substeps": Spec("number", Range(kind="int", low=1, high=1000),
+                     default=4, doc="RK4 steps per control period"),
+    "record_every": Spec("number", Range(kind="int", low=1, high=MAX_PERIODS,
+                                         why="no run has more periods (int64 in the loop)"),
+                         default=1, doc="record one control sample in record_every"),
+    "integrator": Spec("choice", choices=INTEGRATORS, default="rk4",
+                       doc="fixed-step RK4, or DOP853 over each held period"),
+    "rtol": Spec("number", Range(low=0.0, low_open=True, high=1.0),
+                 default=1e-10, doc="relative tolerance (adaptive)"),
+    "atol": Spec("number", Range(low=0.0, low_open=True),
+                 default=1e-12, doc="absolute tolerance (adaptive)"),
+    "divergence_bound": Spec("number", Range(low=0.0, low_open=True, unit="m or rad"),
+                             default=1000.0, doc="|q_i| beyond this is divergence"),
+}
+#: The keys of a scenario's ``[metrics]`` table.
+METRIC_SPECS: dict[str, Spec] = {
+    "transient": Spec("number", Range(low=0.0, unit="s", why="beyond the duration: no after-transient metrics"),
+                      default=5.0, doc="start of the after-transient metrics"),
+    "settling_band": Spec("per_dof", POSITIVE, default=0.02,
+                          doc="band of the settling time (fraction of the largest error)"),
+}
+
+
 @dataclasses.dataclass(frozen=True)
 class SimOptions:
     """How the simulator advances and records a run, and how it scores it.
@@ -183,18 +210,11 @@ class SimOptions:
     def __post_init__(self) -> None:
         # The one check of these values: the scenario's [sim] table is validated here too.
         set_ = object.__setattr__
-        set_(self, "substeps", check_int("sim.substeps", self.substeps, 1, 1000))
-        set_(self, "record_every", check_int("sim.record_every", self.record_every, 1,
-                                             MAX_PERIODS))
-        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
-            raise ConfigError("sim.integrator", f"unknown value {self.integrator!r}",
-                              ", ".join(INTEGRATORS))
-        set_(self, "rtol", check_range("sim.rtol", self.rtol, 0.0, 1.0, low_open=True))
-        set_(self, "atol", check_range("sim.atol", self.atol, 0.0, None, low_open=True))
-        set_(self, "divergence_bound", check_range("sim.divergence_bound",
-                                                   self.divergence_bound, 0.0, None,
-                                                   low_open=True))
-        set_(self, "seed", check_int("seed", self.seed, 0, 2**63 - 1))
+        for key, spec in SIM_SPECS.items():
+            set_(self, key, spec.check(f"sim.{key}", getattr(self, key)))
+        set_(self, "transient", METRIC_SPECS["transient"].check("metrics.transient",
+                                                                self.transient))
+        set_(self, "seed", SEED.check("seed", self.seed))
 
 
 @dataclasses.dataclass(frozen=True)

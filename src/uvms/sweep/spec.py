@@ -533,7 +533,7 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
     if not isinstance(entry, Mapping):
         raise ConfigError(where, f"must be a table like {{dist = \"uniform\", low = 0, high = 1}}, got {entry!r}")
     dist = entry.get("dist")
-    if dist not in DIST_PARAMS:
+    if not isinstance(dist, str) or dist not in DIST_PARAMS:
         raise ConfigError(f"{where}.dist", f"unknown distribution {dist!r}", ", ".join(DIST_PARAMS))
     required, optional = DIST_PARAMS[dist]
     for k in entry:

@@ -1,0 +1,108 @@
+"""The long fuzz profile (issue 10): every generator, each case in its own process.
+
+Not run by default (marker ``fuzz_long``).  Run it on 2 workers with::
+
+    python -m pytest -m fuzz_long -n 2 -p no:randomly tests/cli/test_fuzz_long.py
+
+``UVMS_FUZZ_CASES`` (default 2000) cases are split into ``SHARDS`` Hypothesis runs of
+different seeds, which pytest-xdist spreads over the workers.  Each case runs as
+``python -m uvms ...`` with a 30 s timeout: a case that takes longer is a hang and
+fails.  Before its first case a worker runs every part combination the generators can
+reach once, so that compiling a new loop (tens of seconds, once per machine) is not
+taken for a hang.  ``UVMS_FUZZ_LOG`` names a JSON-lines file that gets one line per
+case (what, outcome, seconds); the summary test prints the totals.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
+
+from fuzz_cases import BASE8, BASES, ROWS, any_case, judge  # noqa: E402
+
+pytestmark = pytest.mark.fuzz_long
+
+CASES = int(os.environ.get("UVMS_FUZZ_CASES", "2000"))
+SHARDS = 8
+TIMEOUT = 30.0
+LOG = os.environ.get("UVMS_FUZZ_LOG")
+
+
+@pytest.fixture(scope="session")
+def warm():
+    """Compile every part combination a generated case can reach, once per worker."""
+    import uvms
+    from uvms.scenarios import load
+
+    conditions = {r.when for r in ROWS if r.when}
+    for when in sorted(conditions):
+        w = dict(when)
+        base = BASE8 if w.get("plant.model") == "paper-8dof" else BASES["paper-fig10-calibrated"]
+        over = {k: v for k, v in when if k != "plant.model"}
+        try:
+            uvms.run(load(base, over))
+        except Exception:  # noqa: BLE001 - a condition that cannot run alone is no combination
+            pass
+    for integrator in ("adaptive",):
+        uvms.run(load(BASES["paper-fig10-calibrated"], {"sim.integrator": integrator}))
+    return True
+
+
+def _log(entry: dict) -> None:
+    if LOG:
+        with open(LOG, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(entry) + "\n")
+
+
+def _shard_test(shard: int):
+    @seed(shard)
+    @settings(max_examples=max(1, CASES // SHARDS), deadline=None, database=None,
+              derandomize=False,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                     HealthCheck.filter_too_much])
+    @given(case=any_case())
+    def run(tmp_path_factory, case):
+        tmp = tmp_path_factory.mktemp("case")
+        argv = case.resolved(tmp)
+        start = time.perf_counter()
+        try:
+            proc = subprocess.run([sys.executable, "-m", "uvms", *argv], cwd=tmp,
+                                  capture_output=True, text=True, timeout=TIMEOUT,
+                                  env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        except subprocess.TimeoutExpired:
+            _log({"what": case.what, "outcome": "hang", "s": TIMEOUT})
+            raise AssertionError(f"hang (> {TIMEOUT:g} s): {case.what}") from None
+        seconds = time.perf_counter() - start
+        try:
+            outcome = judge(case, proc.returncode, proc.stderr, tmp)
+        except AssertionError:
+            _log({"what": case.what, "outcome": "FAILED", "s": seconds, "err": proc.stderr[-500:]})
+            raise
+        _log({"what": case.what, "outcome": outcome, "s": round(seconds, 3)})
+
+    return run
+
+
+@pytest.mark.parametrize("shard", range(SHARDS))
+def test_generated_cases_in_subprocesses(warm, tmp_path_factory, shard):
+    _shard_test(shard)(tmp_path_factory)
+
+
+def test_summary():
+    """Totals of the log (when ``UVMS_FUZZ_LOG`` is set): printed with ``-s`` or ``-rA``."""
+    if not LOG or not pathlib.Path(LOG).exists():
+        pytest.skip("set UVMS_FUZZ_LOG to keep a log")
+    rows = [json.loads(line) for line in pathlib.Path(LOG).read_text().splitlines()]
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
+    print(f"{len(rows)} cases: {counts}; {sum(r['s'] for r in rows):.0f} s in the subprocesses")
