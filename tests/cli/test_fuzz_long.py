@@ -8,8 +8,8 @@ Not run by default (marker ``fuzz_long``).  Run it on 2 workers with::
 different seeds, which pytest-xdist spreads over the workers.  Each case runs as
 ``python -m uvms ...`` with a 30 s timeout: a case that takes longer is a hang and
 fails.  Before its first case a worker runs every part combination the generators can
-reach once, so that compiling a new loop (tens of seconds, once per machine) is not
-taken for a hang.  ``UVMS_FUZZ_LOG`` names a JSON-lines file that gets one line per
+reach once, and each command once, so that compiling (tens of seconds, once per
+checkout: Numba caches next to the sources) is not taken for a hang.  ``UVMS_FUZZ_LOG`` names a JSON-lines file that gets one line per
 case (what, outcome, seconds); the summary test prints the totals.
 """
 
@@ -27,7 +27,7 @@ import pytest
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
 
-from fuzz_cases import BASE8, BASES, ROWS, any_case, judge  # noqa: E402
+from fuzz_cases import BASE8, BASES, FIS_FILES, ROOT, ROWS, SWEEP_SPECS, any_case, judge  # noqa: E402
 
 pytestmark = pytest.mark.fuzz_long
 
@@ -54,6 +54,16 @@ def warm():
             pass
     for integrator in ("adaptive",):
         uvms.run(load(BASES["paper-fig10-calibrated"], {"sim.integrator": integrator}))
+    # the other commands' compiled functions (Numba caches them next to the sources, so a
+    # fresh checkout compiles them on first use: tens of seconds that are no hang)
+    from uvms.cli import main
+
+    for name in sorted(FIS_FILES):
+        path = str(ROOT / "src/uvms/fuzzy/data" / name)
+        for mode in ([], ["--mode", "matlab", "--n-samples", "101"]):
+            main(["fuzzy", "eval", path, *mode, "-i", "s=0.1", "-i", "sdot=-0.2"])
+    for name in sorted(SWEEP_SPECS):
+        main(["sweep", "check", str(ROOT / "examples" / name)])
     return True
 
 

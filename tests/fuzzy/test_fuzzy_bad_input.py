@@ -112,6 +112,16 @@ def test_fll_default_nan_still_means_raise(tmp_path, capsys, texts):
     assert load_fis(p).no_fire == "raise"
 
 
+def test_fll_lock_previous_without_default_holds(tmp_path, texts):
+    """FuzzyLite's default value is nan: ``lock-previous: true`` alone is the hold policy."""
+    from uvms.fuzzy import load_fis
+
+    text = texts[1].replace("  default: 0.5\n", "").replace("lock-previous: false",
+                                                             "lock-previous: true")
+    assert "default:" not in text.split("OutputVariable")[1].split("RuleBlock")[0]
+    assert load_fis(_write(tmp_path, "lock.fll", text)).no_fire == "hold"
+
+
 @pytest.mark.parametrize(
     "edit, problem",
     [(("# uvms:", "no_fire_value="), "no_fire_value: expected one number, got nothing"),

@@ -193,3 +193,14 @@ def test_report_options(tmp_path, capsys):
     assert "--x: not a varied parameter: 'plant.nope'" in capsys.readouterr().err
     assert main(["sweep", "report", str(out), "--success", "iae_q<1"]) == 2
     assert "--success: unknown metric 'iae_q'" in capsys.readouterr().err
+    for cond, problem in [("rmse_x<=", "no number after rmse_x<="),
+                          ("rmse_x<=nan", "threshold of rmse_x is nan"),
+                          ("rmse_x<1e999", "threshold of rmse_x is inf"),
+                          ("rmse_x<=abc", "not a number: 'abc'"), ("rmse_x<==1", "bad condition")]:
+        before = sorted(p.name for p in out.rglob("*"))
+        assert main(["sweep", "report", str(out), "--success", cond, "--report-dir",
+                     str(tmp_path / "never")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"uvms: error: --success: {problem}") and err.count("\n") == 1, err
+        assert sorted(p.name for p in out.rglob("*")) == before
+        assert not (tmp_path / "never").exists()

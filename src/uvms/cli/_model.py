@@ -29,21 +29,6 @@ DEFAULT_SAMPLES = 4096
 MAX_SAMPLES = 10**6
 #: Eq. 35: M̄ = diag(0.7, 0.7, 0.1, 0.1) for the 4-DOF case study.
 DEFAULT_MBAR = {"paper-4dof": (0.7, 0.7, 0.1, 0.1)}
-UNITS = {
-    "m_v": "kg", "m_l": "kg", "m_d": "kg", "l_v": "m", "l_l": "m", "dia": "m", "I_v": "kg m^2",
-    "V_v": "m^3", "I_x": "kg m^2", "I_y": "kg m^2", "I_z": "kg m^2", "rho": "kg/m^3",
-    "g": "m/s^2", "d_t": "kg/m", "d1": "kg m^2", "d2": "kg m^2/s",
-    "A1": "kg", "A2": "kg", "A3": "kg", "A4": "kg m^2", "A5": "kg m^2", "A6": "kg m^2",
-    "E1": "kg", "E2": "kg", "E3": "kg m^2", "E4": "kg m^2",
-    "F1": "kg/m", "F2": "kg/m", "F3": "kg m^2", "F4": "kg m^2",
-}
-
-
-def _unit(name: str) -> str:
-    if name in UNITS:
-        return UNITS[name]
-    prefix = name.split("_", 1)[0]
-    return {"m": "kg", "a": "m", "d": "m", "dia": "m", "cd": ""}.get(prefix, "")
 
 
 def _parse_numbers(flag: str, text: str) -> list[float | int]:
@@ -124,7 +109,7 @@ def _fmt_vec(v: np.ndarray) -> str:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from uvms.model import model_by_name
+    from uvms.model import MODELS, model_by_name
     from uvms.model.analysis import angle_ranges, mass_matrix_bounds, tdc_condition
 
     # Every option is checked before the model is built and anything allocated.
@@ -157,8 +142,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
     print(f"  energy = {overrides.get('energy', 'exact')}, "
           f"restoring = {overrides.get('restoring', 'full')}")
     print("parameters (runtime vector p):")
+    entry = MODELS[args.model]
     for name, value in zip(model.param_names, model.p):
-        unit = _unit(name)
+        unit = entry.runtime_range(name).unit  # the unit its range is declared in
         print(f"  {name:<7} = {value:.6g} {unit}".rstrip())
     M0 = model.mass_matrix(np.zeros(model.n))
     print("M(0) =")

@@ -666,10 +666,11 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
                 raise FileFormatError(path, no, f"defuzzifier: expected 'Name [resolution]', got {_show(v)}")
             if len(parts) > 1:
                 opts["n_samples"] = _n_samples(parts[1], path, no, "defuzzifier resolution")
-        if "default" in d:
-            no, v = d["default"]
+        lock = d.get("lock-previous", (0, "false"))[1] == "true"
+        if "default" in d or lock:
+            # FuzzyLite's default value is nan: lock-previous alone holds the last value.
+            no, v = d.get("default", (d["lock-previous"][0] if lock else 0, "nan"))
             val = [_one_number(v, path, no, "default", allow_nan=True)]
-            lock = d.get("lock-previous", (no, "false"))[1] == "true"
             pol = "hold" if lock else ("raise" if math.isnan(val[0]) else "default")
             if "no_fire" not in opts:
                 if policy is not None and policy != pol:

@@ -37,7 +37,7 @@ from uvms.sweep.store import FIXED_COLUMNS, SweepStore, read_manifest, warn
 __all__ = ["metric_stats", "make_report", "parse_success", "success_mask", "Report"]
 
 STAT_COLUMNS = ("count", "mean", "std", "min", "p5", "p50", "p95", "max")
-_COND_RE = re.compile(r"^\s*([^<>=!\s]+)\s*(<=|>=|<|>|==|!=)\s*([^\s]+)\s*$")
+_COND_RE = re.compile(r"^\s*([^<>=!\s]+)\s*(<=|>=|<|>|==|!=)\s*([^\s<>=!][^\s]*)?\s*$")
 #: Most metrics drawn in one figure.
 MAX_PANELS = 16
 
@@ -92,10 +92,16 @@ def parse_success(text: str | None) -> list[tuple[str, str, float]]:
         m = _COND_RE.match(part)
         if not m:
             raise ConfigError("--success", f"bad condition {part.strip()!r}", "METRIC<=NUMBER, comma-separated")
+        if m.group(3) is None:
+            raise ConfigError("--success", f"no number after {m.group(1)}{m.group(2)}",
+                              "METRIC<=NUMBER, comma-separated")
         try:
             value = float(m.group(3))
         except ValueError:
             raise ConfigError("--success", f"not a number: {m.group(3)!r}") from None
+        if not math.isfinite(value):
+            raise ConfigError("--success", f"threshold of {m.group(1)} is {value}",
+                              "a finite number")
         out.append((m.group(1), m.group(2), value))
     return out
 
