@@ -52,6 +52,20 @@ def warm():
             uvms.run(load(base, over))
         except Exception:  # noqa: BLE001 - a condition that cannot run alone is no combination
             pass
+    # structural values derive and compile another model (about a minute for the 8-DOF)
+    from uvms.model import MODELS
+    from uvms.scenarios.keys import inside
+
+    for row in ROWS:
+        model = dict(row.when).get("plant.model")
+        key = row.key.removeprefix("plant.")
+        if model and key in MODELS[model].structural:
+            base = BASE8 if model == "paper-8dof" else BASES["paper-fig10-calibrated"]
+            for value in inside(row.spec, 8 if model == "paper-8dof" else 4):
+                try:
+                    uvms.run(load(base, {row.key: value}))
+                except Exception:  # noqa: BLE001 - refused with the other keys: nothing built
+                    pass
     for integrator in ("adaptive",):
         uvms.run(load(BASES["paper-fig10-calibrated"], {"sim.integrator": integrator}))
     # the other commands' compiled functions (Numba caches them next to the sources, so a
