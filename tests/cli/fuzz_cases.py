@@ -111,8 +111,16 @@ def _toml(value: Any) -> str:
 
 
 def runnable_rows(eight: bool = False) -> list:
-    """Rows whose condition a shipped scenario meets as it is (no part type changes)."""
+    """Rows whose condition a shipped scenario meets as it is (no part type changes).
+
+    Structural model keys (``plant.energy``...) are left out: another value derives and
+    compiles another model, which the long profile does and the default one avoids.
+    """
+    from uvms.model import MODELS
+
+    structural = {f"plant.{k}" for e in MODELS.values() for k in e.structural}
     return [r for r in ROWS if (dict(r.when).get("plant.model") == "paper-8dof") == eight
+            and r.key not in structural
             and (eight or any(_matches(b, r) for b in BASES.values()))]
 
 

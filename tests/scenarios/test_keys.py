@@ -19,6 +19,7 @@ import pytest
 from uvms.cli import main
 from uvms.control import REGISTRY, TUNERS
 from uvms.errors import ConfigError
+from uvms.model import MODELS
 from uvms.scenarios import load
 from uvms.scenarios.keys import inside, key_table, outside, table_json, table_markdown
 from uvms.scenarios.schema import PART_TABLES
@@ -65,6 +66,14 @@ def test_values_inside_a_keys_range_are_accepted(row):
     values = inside(row.spec, n)
     if row.key == "plant.model":
         pytest.skip("switching the model changes every per-coordinate key")
+    entry = MODELS.get(model)
+    if entry is not None and row.key.removeprefix("plant.") in entry.structural:
+        # Another structural value derives and compiles another model (a minute for the
+        # 8-DOF): its validator, the parameter class, is asked directly.
+        key = row.key.removeprefix("plant.")
+        for value in values:
+            entry.params(**{key: tuple(value) if isinstance(value, list) else value})
+        return
     accepted = 0
     for value in values:
         try:
