@@ -68,9 +68,9 @@ def test_mutated_sweep_specs(tmp_path_factory, capsys, case):
 
 def test_the_fuzzing_met_both_outcomes():
     """Runs after the properties above (same module): each kind met refusals, some ran."""
-    if not OUTCOMES:
-        pytest.skip("run with the properties above")
     kinds = {k for k, _ in OUTCOMES}
+    if kinds != {"outside", "table", "set", "fis", "sweep"}:  # under xdist: split up
+        pytest.skip("run with all the properties above, in this process")
     for kind in kinds:
         refused = sum(1 for k, o in OUTCOMES if k == kind and o == "refused")
         assert refused >= 5, kind
