@@ -160,3 +160,10 @@ def test_spec_refuses_unknown_shape():
     # exact integer comparison at the int64 bound
     with pytest.raises(ConfigError):
         Range(kind="int", low=0, high=2**63 - 1).check("seed", 2**63)
+
+
+def test_a_boolean_is_refused_after_the_number_it_equals_was_built():
+    """True == 1: the model cache must not hand back the m_v = 1 model for m_v = true."""
+    load(BASE4, {"plant.m_v": 1.0})
+    with pytest.raises(ConfigError, match=r"^plant.m_v: must be a number, got a boolean True"):
+        load(BASE4, {"plant.m_v": True})

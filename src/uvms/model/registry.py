@@ -249,6 +249,16 @@ _BASE: dict[tuple, Model] = {}
 _BUILT: dict[tuple, Model] = {}
 
 
+def _tagged(value: Any) -> Any:
+    """A cache key of a frozen value. True == 1 and they hash alike, so a boolean must not
+    find the model built with the number (it is refused when built, and every time)."""
+    if isinstance(value, bool):
+        return ("bool", value)
+    if isinstance(value, tuple):
+        return tuple(_tagged(v) for v in value)
+    return value
+
+
 def _freeze(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return tuple(_freeze(v) for v in value)
@@ -271,12 +281,13 @@ def _build(entry: ModelEntry, values: dict[str, Any]) -> Model:
             raise ConfigError(f"plant.{key}", f"unknown value {struct[key]!r}",
                               ", ".join(choices))
     try:
-        key = (entry.name, tuple(sorted(struct.items())), tuple(sorted(params.items())))
+        key = (entry.name, _tagged(tuple(sorted(struct.items()))),
+               _tagged(tuple(sorted(params.items()))))
     except TypeError:  # pragma: no cover - values of mixed types that do not sort
         key = None
     if key is not None and key in _BUILT:
         return _BUILT[key]
-    bkey = (entry.name, tuple(sorted(struct.items())))
+    bkey = (entry.name, _tagged(tuple(sorted(struct.items()))))
     try:
         base = _BASE.get(bkey)
         if base is None:
