@@ -13,6 +13,7 @@ from __future__ import annotations
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
+pytestmark = pytest.mark.fuzz  # run last (tests/conftest.py)
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 
 from fuzz_cases import fis_cases, judge, key_cases, runnable_rows, set_cases, sweep_cases  # noqa: E402
