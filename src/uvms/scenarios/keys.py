@@ -139,8 +139,8 @@ def table_markdown() -> str:
         rng = spec.range
         if rng is not None and not isinstance(rng, tuple) and rng.why:
             notes = f"{notes}; {rng.why}" if notes else rng.why
-        lines.append(f"| `{row.key}` | {when} | {allowed.replace('|', '/')} | {_default(spec)} "
-                     f"| {notes} |")
+        cells = [f"`{row.key}`", when, allowed, _default(spec), notes]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
