@@ -209,8 +209,7 @@ def check_state(field: str, value: object, n: int) -> np.ndarray:
     return arr
 
 
-def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
-            nonnegative: bool = False, rng: Range | None = None) -> tuple[float, ...]:
+def per_dof(field: str, value: Any, n: int, *, rng: Range | None = None) -> tuple[float, ...]:
     """Broadcast a scalar or check a list of ``n`` numbers.
 
     Parameters
@@ -221,17 +220,13 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
         One value for every coordinate, or one per coordinate.
     n : int
         Number of coordinates.
-    positive, nonnegative : bool
-        Require ``> 0`` / ``>= 0``.
     rng : Range, optional
-        Require every value in this range (instead of ``positive``/``nonnegative``).
+        Require every value in this range (:data:`POSITIVE`, ...); default: any finite number.
 
     Returns
     -------
     tuple of float
     """
-    if rng is not None:
-        positive = nonnegative = False
     if isinstance(value, (list, tuple, np.ndarray)):
         if len(value) != n:
             raise ConfigError(field,
@@ -241,14 +236,9 @@ def per_dof(field: str, value: Any, n: int, *, positive: bool = False,
     else:
         vals = (check_real(field, value),) * n
     scalar = not isinstance(value, (list, tuple, np.ndarray))
-    for i, v in enumerate(vals):
-        name = field if scalar else f"{field}[{i}]"
-        if positive and not v > 0:
-            raise ConfigError(name, f"must be > 0, got {v:g}", "(0, inf)")
-        if nonnegative and v < 0:
-            raise ConfigError(name, f"must be >= 0, got {v:g}", "[0, inf)")
-        if rng is not None:
-            rng.check(name, v)
+    if rng is not None:
+        for i, v in enumerate(vals):
+            rng.check(field if scalar else f"{field}[{i}]", v)
     return vals
 
 

@@ -102,14 +102,6 @@ def _matches(base: dict, row) -> bool:
                for k, v in row.when)
 
 
-def _toml(value: Any) -> str:
-    """``value`` as a TOML literal (for ``--set``)."""
-    text = dumps_toml({"v": value})
-    if text.startswith("v = "):
-        return text[4:].strip()
-    raise ValueError("a table")  # tables are written in the file instead
-
-
 def runnable_rows(eight: bool = False) -> list:
     """Rows whose condition a shipped scenario meets as it is (no part type changes).
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry, check_keys
-from uvms.validation import Range, Spec, per_dof, type_name
+from uvms.validation import POSITIVE, Range, Spec, per_dof, type_name
 
 __all__ = ["REGISTRY", "Controller", "PerDof", "as_array", "check_keys", "check_period", "per_dof",
            "register", "resolve_mbar"]
@@ -257,7 +257,7 @@ def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...
             raise ConfigError(field, "matrix must be positive definite (an eigenvalue is <= 0)",
                               "a symmetric positive definite n x n matrix")
     else:
-        diag = per_dof(field, value, n, positive=True)
+        diag = per_dof(field, value, n, rng=POSITIVE)
         mat = np.diag(diag)
     return tuple(tuple(float(v) for v in row) for row in mat)
 

@@ -129,12 +129,10 @@ class ModelEntry:
         rng = ranges.get(name, getattr(self.params, "RUNTIME_RANGES", {}).get(name))
         if isinstance(rng, Range):
             return rng
-        found = re.fullmatch(r"(.*?)(\d+)", name)
-        if found and isinstance(ranges.get(found.group(1)), tuple):
-            entries = ranges[found.group(1)]
-            i = int(found.group(2)) - 1
-            if 0 <= i < len(entries):
-                return entries[i]  # type: ignore[no-any-return]
+        element = _element(name)
+        if element and isinstance(ranges.get(element[0]), tuple) and \
+                element[1] < len(ranges[element[0]]):
+            return ranges[element[0]][element[1]]  # type: ignore[no-any-return]
         return NONNEGATIVE
 
     def is_angular(self, coordinate: str) -> bool:
@@ -199,17 +197,16 @@ class ModelEntry:
         self.runtime_range(name).check(field, value)
         params = model.params
         fields = {f.name: f for f in dataclasses.fields(params)}
-        found = re.fullmatch(r"(.*?)(\d+)", name)
+        element = _element(name)
         change: dict[str, Any] | None = None
         if name in fields and isinstance(getattr(params, name), (int, float, type(None))):
             change = {name: value}
-        elif found and found.group(1) in fields and isinstance(getattr(params, found.group(1)),
-                                                                 tuple):
-            vec = list(getattr(params, found.group(1)))
-            i = int(found.group(2)) - 1
-            if 0 <= i < len(vec):
-                vec[i] = value
-                change = {found.group(1): tuple(vec)}
+        elif element and element[0] in fields and \
+                isinstance(getattr(params, element[0]), tuple) and \
+                element[1] < len(getattr(params, element[0])):
+            vec = list(getattr(params, element[0]))
+            vec[element[1]] = value
+            change = {element[0]: tuple(vec)}
         if change is None:  # a derived value: its range was all there was to check
             return
         try:
@@ -242,6 +239,14 @@ class ModelEntry:
                 if name in self.rigid_zero:
                     p[i] = 0.0
         return p
+
+
+def _element(name: str) -> tuple[str, int] | None:
+    """``"E1"`` -> ``("E", 0)``: a runtime name that stands for an element of a vector field."""
+    found = re.fullmatch(r"(.*?)(\d+)", name)
+    if not found or int(found.group(2)) < 1:
+        return None
+    return found.group(1), int(found.group(2)) - 1
 
 
 _SKIP = ("model", "q0", "qd0", "schedule")

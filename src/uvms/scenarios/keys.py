@@ -60,6 +60,13 @@ def _part_rows(table: str, registry: Any, when: tuple = ()) -> list[KeyRow]:
     return rows
 
 
+def _type_rows(table: str) -> list[KeyRow]:
+    """``<table>.type`` and the keys of each of its types (a table of :data:`PART_TABLES`)."""
+    registry, default = PART_TABLES[table]
+    return [KeyRow(f"{table}.type", Spec("choice", choices=registry.names(), default=default)),
+            *_part_rows(table, registry)]
+
+
 def key_table() -> tuple[KeyRow, ...]:
     """Every key a scenario may hold, with its declaration.
 
@@ -78,10 +85,7 @@ def key_table() -> tuple[KeyRow, ...]:
         rows += [KeyRow(f"plant.schedule.{r}", Spec("expression", entry.runtime_range(r),
                                                     doc=f"{r}(t)"), when)
                  for r in entry.runtime_names()]
-    for table in ("reference",):
-        rows += [KeyRow(f"{table}.type", Spec("choice", choices=PART_TABLES[table][0].names(),
-                                              default=PART_TABLES[table][1]))]
-        rows += _part_rows(table, PART_TABLES[table][0])
+    rows += _type_rows("reference")
     rows.append(KeyRow("controller.type", Spec("choice", choices=REGISTRY.names(),
                                                doc="required")))
     rows += _part_rows("controller", REGISTRY)
@@ -89,10 +93,7 @@ def key_table() -> tuple[KeyRow, ...]:
                                                      default="none")))
     rows += _part_rows("controller.tuner", TUNERS)
     for table in ("disturbance", "noise", "actuator"):
-        registry, default = PART_TABLES[table]
-        rows.append(KeyRow(f"{table}.type", Spec("choice", choices=registry.names(),
-                                                 default=default)))
-        rows += _part_rows(table, registry)
+        rows += _type_rows(table)
     rows += [KeyRow(f"sim.{k}", s) for k, s in SIM_SPECS.items()]
     rows += [KeyRow(f"metrics.{k}", s) for k, s in METRIC_SPECS.items()]
     return tuple(rows)
