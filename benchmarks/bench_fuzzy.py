@@ -61,11 +61,17 @@ def main() -> None:
     t_comp = best_of(lambda: compiled_loop(kern.fn, kern.data, xs), args.repeats) / args.n
     # CPU time of this process: on a shared, oversubscribed machine wall time also
     # counts the time other processes hold the core
-    t_comp_cpu = best_of(lambda: compiled_loop(kern.fn, kern.data, xs), args.repeats, time.process_time) / args.n
+    t_comp_cpu = (
+        best_of(lambda: compiled_loop(kern.fn, kern.data, xs), args.repeats, time.process_time) / args.n
+    )
 
     from fuzzy_helpers import sk_eval, skfuzzy_twin
 
-    universes = {"s": np.linspace(-1, 1, 201), "sdot": np.linspace(-1, 1, 201), "k_fuzz": np.linspace(0, 1, 101)}
+    universes = {
+        "s": np.linspace(-1, 1, 201),
+        "sdot": np.linspace(-1, 1, 201),
+        "k_fuzz": np.linspace(0, 1, 101),
+    }
     sim = skfuzzy_twin(fis, universes)
     pts = rng.uniform(-1, 1, (args.sk, 2))
     with warnings.catch_warnings():
@@ -86,18 +92,30 @@ def main() -> None:
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
-    print(f"numba {numba.__version__}, numpy {np.__version__}, n = {args.n}, load average {load:.2f}, "
-          f"{os.cpu_count()} CPUs")
+    print(
+        f"numba {numba.__version__}, numpy {np.__version__}, n = {args.n}, load average {load:.2f}, "
+        f"{os.cpu_count()} CPUs"
+    )
     print(f"kern.fn: {kern.fn.py_func.__module__}.{kern.fn.py_func.__name__}")
     print("                                      wall clock          process CPU time")
-    print(f"compiled (paper FIS, exact centroid): {t_comp * 1e6:8.4f} us/eval      {t_comp_cpu * 1e6:8.4f} us/eval"
-          "   (target <= 0.2 us)")
-    print(f"scikit-fuzzy compute():               {t_sk * 1e6:8.1f} us/eval      {t_sk_cpu * 1e6:8.1f} us/eval"
-          f"   (|difference| <= {err:.2e}: its 101-point output universe)")
-    print(f"ratio scikit-fuzzy / compiled:        {t_sk / t_comp:8,.0f}x             {t_sk_cpu / t_comp_cpu:8,.0f}x"
-          "   (target >= 10,000x)")
-    print(f"batch fis.evaluate from Python:       {args.n / t_batch / 1e6:8.2f} M evals/s   "
-          f"{args.n / t_batch_cpu / 1e6:8.2f} M evals/s   (target >= 5 million/s)")
+    print(
+        f"compiled (paper FIS, exact centroid): {t_comp * 1e6:8.4f} us/eval      "
+        f"{t_comp_cpu * 1e6:8.4f} us/eval"
+        "   (target <= 0.2 us)"
+    )
+    print(
+        f"scikit-fuzzy compute():               {t_sk * 1e6:8.1f} us/eval      {t_sk_cpu * 1e6:8.1f} us/eval"
+        f"   (|difference| <= {err:.2e}: its 101-point output universe)"
+    )
+    print(
+        f"ratio scikit-fuzzy / compiled:        {t_sk / t_comp:8,.0f}x             "
+        f"{t_sk_cpu / t_comp_cpu:8,.0f}x"
+        "   (target >= 10,000x)"
+    )
+    print(
+        f"batch fis.evaluate from Python:       {args.n / t_batch / 1e6:8.2f} M evals/s   "
+        f"{args.n / t_batch_cpu / 1e6:8.2f} M evals/s   (target >= 5 million/s)"
+    )
 
 
 if __name__ == "__main__":

@@ -114,18 +114,19 @@ def numba_baseline(folder: str) -> float:
     if not os.path.exists(path):
         with open(path, "w") as fh:
             fh.write(TRIVIAL)
-        subprocess.run([sys.executable, "-c", BASELINE.format(folder=folder)], check=True,
-                       capture_output=True)
-    out = subprocess.run([sys.executable, "-c", BASELINE.format(folder=folder)], check=True,
-                         capture_output=True, text=True)
+        subprocess.run(
+            [sys.executable, "-c", BASELINE.format(folder=folder)], check=True, capture_output=True
+        )
+    out = subprocess.run(
+        [sys.executable, "-c", BASELINE.format(folder=folder)], check=True, capture_output=True, text=True
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])["numba_startup"]
 
 
 def fresh_process(cache: str) -> dict:
     env = dict(os.environ, UVMS_CACHE_DIR=cache)
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", FRESH], env=env, capture_output=True,
-                         text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", FRESH], env=env, capture_output=True, text=True, check=True)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     res["process_total"] = time.perf_counter() - t0
     return res
@@ -138,17 +139,21 @@ def main() -> None:
     for name, factory, target in (("4-DOF", paper_4dof, 1e-6), ("8-DOF", paper_8dof, 5e-6)):
         t, t_med, base = per_call(factory())
         verdict = "meets" if t <= target else "MISSES"
-        print(f"{name} forward dynamics from compiled code: {t * 1e9:.0f} ns/call min, "
-              f"{t_med * 1e9:.0f} ns median of 5 (empty loop {base * 1e9:.1f} ns; "
-              f"target {target * 1e6:.0f} us: {verdict})")
+        print(
+            f"{name} forward dynamics from compiled code: {t * 1e9:.0f} ns/call min, "
+            f"{t_med * 1e9:.0f} ns median of 5 (empty loop {base * 1e9:.1f} ns; "
+            f"target {target * 1e6:.0f} us: {verdict})"
+        )
     with tempfile.TemporaryDirectory(prefix="uvms-bench-") as cache:
         first = fresh_process(cache)
-        print(f"8-DOF first derivation (fresh process, empty cache): derivation + code "
-              f"generation {first['derived_in']:.1f} s (target 60 s: "
-              f"{'meets' if first['derived_in'] <= 60 else 'MISSES'}); Numba compilation of "
-              f"the 8 kernels {first['first_calls']:.1f} s, of which forward_dynamics alone "
-              f"(all a simulator needs) {first['first_fd']:.1f} s; whole process "
-              f"{first['process_total']:.1f} s")
+        print(
+            f"8-DOF first derivation (fresh process, empty cache): derivation + code "
+            f"generation {first['derived_in']:.1f} s (target 60 s: "
+            f"{'meets' if first['derived_in'] <= 60 else 'MISSES'}); Numba compilation of "
+            f"the 8 kernels {first['first_calls']:.1f} s, of which forward_dynamics alone "
+            f"(all a simulator needs) {first['first_fd']:.1f} s; whole process "
+            f"{first['process_total']:.1f} s"
+        )
         # Interleave model loads and the Numba baseline so both see the same machine
         # load; the minimum over repeats is the least disturbed figure.
         loads, bases = [], []
@@ -160,12 +165,16 @@ def main() -> None:
         load_fd = min(r["import"] + r["build"] + r["first_fd"] for r in loads)
         tot = min(r["process_total"] for r in loads)
         base = min(bases)
-        print(f"8-DOF cached load (fresh process, min of 5): import + load + first call of "
-              f"every kernel {load:.2f} s (target 1 s: {'meets' if load <= 1 else 'MISSES'}); "
-              f"first forward_dynamics call only {load_fd:.2f} s; whole process incl. "
-              f"interpreter start {tot:.2f} s")
-        print(f"  Numba's own start-up (import numpy + numba, call one trivial cached "
-              f"function; min of 5): {base:.2f} s; model-specific part {load - base:.2f} s")
+        print(
+            f"8-DOF cached load (fresh process, min of 5): import + load + first call of "
+            f"every kernel {load:.2f} s (target 1 s: {'meets' if load <= 1 else 'MISSES'}); "
+            f"first forward_dynamics call only {load_fd:.2f} s; whole process incl. "
+            f"interpreter start {tot:.2f} s"
+        )
+        print(
+            f"  Numba's own start-up (import numpy + numba, call one trivial cached "
+            f"function; min of 5): {base:.2f} s; model-specific part {load - base:.2f} s"
+        )
 
 
 if __name__ == "__main__":

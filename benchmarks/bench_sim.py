@@ -80,14 +80,16 @@ def numpy_loop(duration: float) -> tuple[float, np.ndarray]:
         s_t = ed + lam * e + lam**2 / 2 * integ_t
         sdot = (s_t - s_prev) / L if k > 0 else np.zeros(n)
         s_prev = s_t
-        kf = np.array([fis.evaluate(float(np.clip(a / tn["s_scale"], -1, 1)),
-                                    float(np.clip(b / tn["sdot_scale"], -1, 1)))
-                       for a, b in zip(s_t, sdot)])
+        kf = np.array(
+            [
+                fis.evaluate(
+                    float(np.clip(a / tn["s_scale"], -1, 1)), float(np.clip(b / tn["sdot_scale"], -1, 1))
+                )
+                for a, b in zip(s_t, sdot, strict=True)
+            ]
+        )
         # Eq. 31
-        if k >= 2:
-            H = tau_prev - Mbar @ ((q - 2 * q1 + q2) / L**2)
-        else:
-            H = np.zeros(n)
+        H = tau_prev - Mbar @ ((q - 2 * q1 + q2) / L**2) if k >= 2 else np.zeros(n)
         tau = H + Mbar @ (qddr + kD * ed + kP * e)
         integ_c += e * L
         s = ed + lam * e + lam**2 / 2 * integ_c
@@ -109,21 +111,25 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--numpy-seconds", type=float, default=1.0)
     args = ap.parse_args()
-    print(f"numba {__import__('numba').__version__}, numpy {np.__version__}, "
-          f"python {sys.version.split()[0]}")
+    print(f"numba {__import__('numba').__version__}, numpy {np.__version__}, python {sys.version.split()[0]}")
 
-    for name, ov in (("paper-fig10", {}), ("paper-fig10-calibrated", {}),
-                     ("paper-fig10-calibrated", {"controller.tuner.surface": "table"})):
+    for name, ov in (
+        ("paper-fig10", {}),
+        ("paper-fig10-calibrated", {}),
+        ("paper-fig10-calibrated", {"controller.tuner.surface": "table"}),
+    ):
         uvms.run(name, ov)  # warm-up: compile or load from cache
-        tmin, tmed, res = best_of(lambda: uvms.run(name, ov))
+        tmin, tmed, res = best_of(lambda name=name, ov=ov: uvms.run(name, ov))
         loops = [uvms.run(name, ov).elapsed for _ in range(7)]
         steps = res.t.shape[0] - 1
         simulated = res.t[-1]
         label = name + (" (FIS surface table)" if ov else "")
-        print(f"{label:40s} {steps:6d} steps ({simulated:.3f} s simulated, "
-              f"{'diverged' if res.diverged else 'completed'}): loop {min(loops)*1e3:7.2f} ms "
-              f"(median {statistics.median(loops)*1e3:.2f}), uvms.run {tmin*1e3:7.2f} ms "
-              f"(median {tmed*1e3:.2f}); real-time factor {simulated / min(loops):.0f}x")
+        print(
+            f"{label:40s} {steps:6d} steps ({simulated:.3f} s simulated, "
+            f"{'diverged' if res.diverged else 'completed'}): loop {min(loops) * 1e3:7.2f} ms "
+            f"(median {statistics.median(loops) * 1e3:.2f}), uvms.run {tmin * 1e3:7.2f} ms "
+            f"(median {tmed * 1e3:.2f}); real-time factor {simulated / min(loops):.0f}x"
+        )
 
     compiled_exact = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "exact"})
     compiled_table = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "table"})
@@ -133,9 +139,11 @@ def main() -> None:
     t_np10 = t_np * (10000 / steps)
     k = steps
     diff = float(np.max(np.abs(compiled_exact.q[k] - y[:4])))
-    print(f"NumPy/SciPy loop: {steps} steps in {t_np:.2f} s "
-          f"(-> {t_np10:.2f} s for 10 000 steps); state difference to the compiled loop "
-          f"(exact FIS) at t = {k * 0.001:.3f} s: {diff:.2e}")
+    print(
+        f"NumPy/SciPy loop: {steps} steps in {t_np:.2f} s "
+        f"(-> {t_np10:.2f} s for 10 000 steps); state difference to the compiled loop "
+        f"(exact FIS) at t = {k * 0.001:.3f} s: {diff:.2e}"
+    )
     for label, res in (("table FIS", compiled_table), ("exact FIS", compiled_exact)):
         print(f"speed-up of the compiled loop ({label}): {t_np10 / res.elapsed:.0f}x")
 
@@ -145,8 +153,10 @@ def main() -> None:
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True)
         walls.append(time.perf_counter() - t0)
-    print(f"fresh process `import uvms; uvms.run('paper-fig10')`: "
-          f"min {min(walls):.2f} s, median {statistics.median(walls):.2f} s")
+    print(
+        f"fresh process `import uvms; uvms.run('paper-fig10')`: "
+        f"min {min(walls):.2f} s, median {statistics.median(walls):.2f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -42,7 +42,13 @@ class CheapResult:
         self.elapsed = 0.0
 
     def flat_metrics(self) -> dict[str, float | bool | None]:
-        return {"rmse_x": self.x, "rmse_z": 2 * self.x, "iae_x": self.x / 3, "diverged": False, "settling_time_x": None}
+        return {
+            "rmse_x": self.x,
+            "rmse_z": 2 * self.x,
+            "iae_x": self.x / 3,
+            "diverged": False,
+            "settling_time_x": None,
+        }
 
 
 def cheap_run(base: Any, overrides: dict[str, Any]) -> CheapResult:
@@ -109,8 +115,11 @@ def _bare_pool(runs: int, workers: int) -> float:
 
 def _fig10_spec(runs: int) -> dict[str, Any]:
     # A Monte Carlo over the payload mass of the paper's proposed-controller study.
-    return {"base": BASE, "seed": 2015,
-            "random": {"n": runs, "plant.m_l": {"dist": "uniform", "low": 15.0, "high": 25.0}}}
+    return {
+        "base": BASE,
+        "seed": 2015,
+        "random": {"n": runs, "plant.m_l": {"dist": "uniform", "low": 15.0, "high": 25.0}},
+    }
 
 
 def bench_fig10(runs: int, workers: int, dask: bool, repeats: int) -> None:
@@ -144,24 +153,39 @@ def bench_fig10(runs: int, workers: int, dask: bool, repeats: int) -> None:
             print("  " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in walls.items() if v))
         best = {k: min(v) for k, v in walls.items() if v}
         emb = best["embedded"]
-        print(f"embedded executor, {workers} workers: {runs} runs in {emb:.2f} s wall (best of {repeats}; "
-              f"{runs / emb:.1f} runs/s, {ideal / emb:.0%} of ideal) -> target <= 40 s: "
-              f"{'met' if emb <= 40 else 'NOT met'}; statuses {counts}")
-        print(f"bare multiprocessing.Pool.map of the same runs: {best['bare']:.2f} s -> sweep/bare {emb / best['bare']:.2f}")
+        print(
+            f"embedded executor, {workers} workers: {runs} runs in {emb:.2f} s wall (best of {repeats}; "
+            f"{runs / emb:.1f} runs/s, {ideal / emb:.0%} of ideal) -> target <= 40 s: "
+            f"{'met' if emb <= 40 else 'NOT met'}; statuses {counts}"
+        )
+        print(
+            f"bare multiprocessing.Pool.map of the same runs: {best['bare']:.2f} s"
+            f" -> sweep/bare {emb / best['bare']:.2f}"
+        )
         if not dask:
             return
         d = best["dask-local"]
-        print(f"dask --dask-local {workers} (cluster start included): {d:.2f} s wall (best of {repeats}), "
-              f"ratio to embedded {d / emb:.2f} -> target <= 1.25: {'met' if d <= 1.25 * emb else 'NOT met'}")
+        print(
+            f"dask --dask-local {workers} (cluster start included): {d:.2f} s wall (best of {repeats}), "
+            f"ratio to embedded {d / emb:.2f} -> target <= 1.25: {'met' if d <= 1.25 * emb else 'NOT met'}"
+        )
         from distributed import LocalCluster
 
         t0 = time.perf_counter()
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=40) as cluster:
+        with LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=40,
+        ) as cluster:
             start = time.perf_counter() - t0
             e = run_sweep(spec, Path(tmp) / "existing", scheduler=cluster.scheduler_address)
-            print(f"dask --scheduler on a fresh (spawned, cold) cluster: {e.wall:.2f} s wall "
-                  f"(+{start:.1f} s cluster start not counted), ratio to embedded {e.wall / emb:.2f}")
+            print(
+                f"dask --scheduler on a fresh (spawned, cold) cluster: {e.wall:.2f} s wall "
+                f"(+{start:.1f} s cluster start not counted), ratio to embedded {e.wall / emb:.2f}"
+            )
         a = read_results(Path(tmp) / "local0").drop(columns=["time", "elapsed"])
         b = read_results(Path(tmp) / "dask0").drop(columns=["time", "elapsed"])
         c = read_results(Path(tmp) / "existing").drop(columns=["time", "elapsed"])
@@ -172,10 +196,25 @@ def bench_fig10(runs: int, workers: int, dask: bool, repeats: int) -> None:
 def bench_memory(big: int, workers: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "big.toml"
-        spec.write_text(f'base = "cheap"\nseed = 1\ntraces = [0, {big - 1}]\n'
-                        f'[random]\nn = {big}\n"plant.m_l" = {{ dist = "uniform", low = 15.0, high = 25.0 }}\n')
-        cmd = [sys.executable, "-m", "uvms", "sweep", "run", str(spec), "--out", str(Path(tmp) / "out"),
-               "--workers", str(workers), "--no-progress", "--run-fn", f"{Path(__file__).resolve()}:cheap_run"]
+        spec.write_text(
+            f'base = "cheap"\nseed = 1\ntraces = [0, {big - 1}]\n'
+            f'[random]\nn = {big}\n"plant.m_l" = {{ dist = "uniform", low = 15.0, high = 25.0 }}\n'
+        )
+        cmd = [
+            sys.executable,
+            "-m",
+            "uvms",
+            "sweep",
+            "run",
+            str(spec),
+            "--out",
+            str(Path(tmp) / "out"),
+            "--workers",
+            str(workers),
+            "--no-progress",
+            "--run-fn",
+            f"{Path(__file__).resolve()}:cheap_run",
+        ]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         peak = [0]
 
@@ -194,23 +233,32 @@ def bench_memory(big: int, workers: int) -> None:
             print(f"memory benchmark failed: {err.strip()}")
             return
         parts = len(list((Path(tmp) / "out").glob("part-*.parquet")))
-        print(f"{big} cheap runs: {wall:.1f} s wall, {parts} parts; peak RSS of driver + workers "
-              f"{peak[0] / 2**20:.0f} MiB -> target <= 1024 MiB: {'met' if peak[0] <= 2**30 else 'NOT met'}")
+        print(
+            f"{big} cheap runs: {wall:.1f} s wall, {parts} parts; peak RSS of driver + workers "
+            f"{peak[0] / 2**20:.0f} MiB -> target <= 1024 MiB: {'met' if peak[0] <= 2**30 else 'NOT met'}"
+        )
         print(f"  {out.strip()}")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--runs", type=int, default=1000)
     parser.add_argument("--big", type=int, default=100_000)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--skip-memory", action="store_true")
     parser.add_argument("--skip-fig10", action="store_true")
-    parser.add_argument("--base", default="paper-fig10",
-                        help="base scenario of the throughput benchmark (default paper-fig10, which "
-                             "diverges at 5.2 s; paper-fig10-calibrated runs the full 10 s)")
-    parser.add_argument("--repeats", type=int, default=2, help="interleaved rounds of each executor (best kept)")
+    parser.add_argument(
+        "--base",
+        default="paper-fig10",
+        help="base scenario of the throughput benchmark (default paper-fig10, which "
+        "diverges at 5.2 s; paper-fig10-calibrated runs the full 10 s)",
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=2, help="interleaved rounds of each executor (best kept)"
+    )
     args = parser.parse_args()
     global BASE
     BASE = args.base

@@ -134,25 +134,26 @@ def test_incomplete_module_fails_its_check_and_is_written_again(cache):
     name = "uvms_test_chk"
     path = uc.cache_dir("gen") / f"{name}_{key}.py"
     path.write_text(uc._sealed("A = 1\n"))  # complete file, but not what check() wants
-    mod = uc.load_generated("gen", lambda: source, key=key, name_prefix=name,
-                            check=lambda m: hasattr(m, "B"))
+    mod = uc.load_generated("gen", lambda: source, key=key, name_prefix=name, check=lambda m: hasattr(m, "B"))
     assert (mod.A, mod.B) == (1, 2)
 
 
 def test_module_that_never_imports_is_an_error(cache):
     with pytest.raises(ImportError, match="cannot import generated module"):
-        uc.load_generated("gen", "raise RuntimeError('generator bug')\n",
-                          name_prefix="uvms_test_bug")
+        uc.load_generated("gen", "raise RuntimeError('generator bug')\n", name_prefix="uvms_test_bug")
     assert not [n for n in sys.modules if n.startswith("uvms_test_bug")]
 
 
-@pytest.mark.parametrize("content", [
-    b"",
-    b"garbage bytes",
-    b"cno_such_module_uvms\nThing\n(tR.",  # a pickle naming a module that does not exist
-    b"cuvms.cache\nNoSuchThing\n(tR.",  # ... a name that does not exist
-    pickle.dumps(["wrong", "type"]),
-])
+@pytest.mark.parametrize(
+    "content",
+    [
+        b"",
+        b"garbage bytes",
+        b"cno_such_module_uvms\nThing\n(tR.",  # a pickle naming a module that does not exist
+        b"cuvms.cache\nNoSuchThing\n(tR.",  # ... a name that does not exist
+        pickle.dumps(["wrong", "type"]),
+    ],
+)
 def test_data_that_cannot_be_read_is_made_again(tmp_path, content):
     path = tmp_path / "data.pickle"
     path.write_bytes(content)
@@ -180,20 +181,22 @@ def test_fuzzy_module_name_covers_the_code_it_calls(cache, monkeypatch):
     assert _codegen.module_for(fis).__name__ == base  # unchanged code: same module
     real = uc.file_digest
     for dep in ("_kfast.py", "_kmf.py", "_codegen.py"):
-        monkeypatch.setattr(uc, "file_digest",
-                            lambda p, dep=dep: real(p) + ("!" if str(p).endswith(dep) else ""))
+        monkeypatch.setattr(
+            uc, "file_digest", lambda p, dep=dep: real(p) + ("!" if str(p).endswith(dep) else "")
+        )
         assert _codegen.module_for(fis).__name__ != base, dep
     monkeypatch.setattr(uc, "file_digest", real)
     assert _codegen.module_for(fis).__name__ == base
 
 
 def test_key_is_computed_without_importing_sympy(tmp_path):
-    code = ("import sys, uvms.cache as c; "
-            "c.cache_key('models', deps=['uvms.model.builder', 'uvms.model.codegen']); "
-            "print('sympy' in sys.modules)")
+    code = (
+        "import sys, uvms.cache as c; "
+        "c.cache_key('models', deps=['uvms.model.builder', 'uvms.model.codegen']); "
+        "print('sympy' in sys.modules)"
+    )
     env = dict(os.environ, UVMS_CACHE_DIR=str(tmp_path))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env=env, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert json.loads(out.stdout.strip().lower()) is False
 
 
@@ -215,12 +218,16 @@ def f():
 def test_numba_cache_of_a_module_follows_the_modules_it_calls(tmp_path):
     (tmp_path / "nb_dep.py").write_text(NUMBA_DEP.format(value=1))
     (tmp_path / "nb_tracked.py").write_text(NUMBA_TRACKED)
-    code = (f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import nb_tracked; "
-            "print(nb_tracked.f())")
+    code = f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import nb_tracked; print(nb_tracked.f())"
 
     def run():
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             env=dict(os.environ, UVMS_CACHE_DIR=str(tmp_path / "c")), check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            env=dict(os.environ, UVMS_CACHE_DIR=str(tmp_path / "c")),
+            check=True,
+        )
         return out.stdout.split()
 
     assert run() == ["1"]
@@ -228,3 +235,39 @@ def test_numba_cache_of_a_module_follows_the_modules_it_calls(tmp_path):
     (tmp_path / "nb_dep.py").write_text(NUMBA_DEP.format(value=22))
     # compiled again (Numba alone checks nb_tracked.py only, and would return 1)
     assert run() == ["22"]
+
+
+NUMBA_SHARED = """
+from uvms.cache import numba_cache_depends_on
+numba_cache_depends_on(__file__, ())
+from numba import njit
+
+
+@njit(cache=True)
+def f(x):
+    return x + {value}
+"""
+
+
+def test_numba_cache_is_shared_by_installs_of_the_same_source(tmp_path):
+    """The compiled code is named by content, not by path: a second copy loads it."""
+    for folder, value in (("a", 1), ("b", 1), ("c", 2)):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "nb_shared.py").write_text(NUMBA_SHARED.format(value=value))
+
+    def run(folder):
+        code = (
+            f"import sys; sys.path.insert(0, {str(tmp_path / folder)!r}); import nb_shared; "
+            "print(nb_shared.f(1.0), sum(nb_shared.f.stats.cache_hits.values()))"
+        )
+        env = dict(os.environ, UVMS_CACHE_DIR=str(tmp_path / "cache"))
+        cmd = [sys.executable, "-c", code]
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+        value, hits = out.stdout.split()
+        return float(value), int(hits)
+
+    assert run("a") == (2.0, 0)  # compiled
+    assert run("b") == (2.0, 1)  # another path, the same source: loaded from the cache
+    assert run("c") == (3.0, 0)  # another source: compiled, not confused with the first
+    assert not list(tmp_path.glob("[abc]/__pycache__/*.nbi"))  # nothing of Numba beside the sources
+    assert len(list((tmp_path / "cache").glob("v*/numba/nb_shared-*"))) == 2

@@ -24,8 +24,7 @@ RUNS = Runs()  # shared by the tests of this module: each run once
 
 def test_the_docs_say_what_the_code_gives():
     problems = check(runs=RUNS)
-    assert not problems, "\n".join(map(str, problems)) + \
-        "\nregenerate with: python -m uvms.docs refresh"
+    assert not problems, "\n".join(map(str, problems)) + "\nregenerate with: python -m uvms.docs refresh"
 
 
 def test_every_figure_has_a_block_and_every_block_a_figure():
@@ -55,10 +54,12 @@ def test_a_deliberately_changed_value_is_caught(tmp_path):
     problems = check([doc], only=["calibration.margin"], runs=RUNS)
     assert len(problems) == 1
     p = problems[0]
-    assert (p.path, p.name, p.committed, p.fresh) == (str(doc), "calibration.margin", "2.9e-4",
-                                                      "2.3e-4")
-    assert re.match(rf"{re.escape(str(doc))}:\d+: calibration.margin: the file says '2.9e-4', "
-                    r"the code gives '2.3e-4' \(differs by 6e-05, allowed 1e-05\)", str(p)), str(p)
+    assert (p.path, p.name, p.committed, p.fresh) == (str(doc), "calibration.margin", "2.9e-4", "2.3e-4")
+    assert re.match(
+        rf"{re.escape(str(doc))}:\d+: calibration.margin: the file says '2.9e-4', "
+        r"the code gives '2.3e-4' \(differs by 6e-05, allowed 1e-05\)",
+        str(p),
+    ), str(p)
     # refresh repairs it
     assert refresh([doc], only=["calibration.margin"], runs=RUNS) == [str(doc)]
     assert check([doc], only=["calibration.margin"], runs=RUNS) == []
@@ -86,17 +87,27 @@ def test_text_changes_and_unknown_blocks_are_caught(tmp_path):
     assert compare("completes | 1.0", ["diverges | ", Num(1.0, ".1f")])[2] == "the text differs"
 
 
-@pytest.mark.parametrize("value, fmt, text", [
-    (367.2, "sig2", "367"), (1.97, "sig2", "2.0"), (0.0102, "sig2", "0.010"),
-    (2.34e-4, "sig2", "2.3e-4"), (4.1e-8, "sig2", "4.1e-8"), (0.0, "sig2", "0"),
-    (168550.0, "sig2", "1.7e5"), (17352.4, "sig3", "1.74e4"),
-    (0.4897310513447434, ".16g", "0.4897310513447434"), (5.1556, ".3f", "5.156")])
+@pytest.mark.parametrize(
+    "value, fmt, text",
+    [
+        (367.2, "sig2", "367"),
+        (1.97, "sig2", "2.0"),
+        (0.0102, "sig2", "0.010"),
+        (2.34e-4, "sig2", "2.3e-4"),
+        (4.1e-8, "sig2", "4.1e-8"),
+        (0.0, "sig2", "0"),
+        (168550.0, "sig2", "1.7e5"),
+        (17352.4, "sig3", "1.74e4"),
+        (0.4897310513447434, ".16g", "0.4897310513447434"),
+        (5.1556, ".3f", "5.156"),
+    ],
+)
 def test_numbers_print_as_the_docs_print_them(value, fmt, text):
     assert str(Num(value, fmt)) == text
 
 
 def test_tolerance_is_one_unit_of_the_last_printed_digit():
-    assert compare("x 2.3e-4", ["x ", Num(2.349e-4, "sig2")]) is None   # prints 2.3e-4
-    assert compare("x 2.3e-4", ["x ", Num(2.41e-4, "sig2")]) is None    # 2.4e-4: one unit
+    assert compare("x 2.3e-4", ["x ", Num(2.349e-4, "sig2")]) is None  # prints 2.3e-4
+    assert compare("x 2.3e-4", ["x ", Num(2.41e-4, "sig2")]) is None  # 2.4e-4: one unit
     assert compare("x 2.3e-4", ["x ", Num(2.51e-4, "sig2")]) is not None
     assert compare("x 1.74e4", ["x ", Num(17352.4, "sig3")]) is None

@@ -32,9 +32,23 @@ def _public_modules() -> list[str]:
 PACKAGES = _public_modules()
 
 #: Modules the API surface must at least contain (the discovery above must find them).
-REQUIRED = {"uvms", "uvms.errors", "uvms.validation", "uvms.cache", "uvms.fileio", "uvms.metrics",
-            "uvms.model", "uvms.fuzzy", "uvms.control", "uvms.sim", "uvms.scenarios",
-            "uvms.runner", "uvms.analysis", "uvms.sweep", "uvms.cli"}
+REQUIRED = {
+    "uvms",
+    "uvms.errors",
+    "uvms.validation",
+    "uvms.cache",
+    "uvms.fileio",
+    "uvms.metrics",
+    "uvms.model",
+    "uvms.fuzzy",
+    "uvms.control",
+    "uvms.sim",
+    "uvms.scenarios",
+    "uvms.runner",
+    "uvms.analysis",
+    "uvms.sweep",
+    "uvms.cli",
+}
 
 #: GL08: no docstring; PR01: a parameter is not documented; PR02: a documented
 #: parameter does not exist.
@@ -42,7 +56,7 @@ CHECKED = {"GL08", "PR01", "PR02"}
 
 
 def test_every_public_module_is_covered_and_declares_its_api():
-    assert REQUIRED <= set(PACKAGES), REQUIRED - set(PACKAGES)
+    assert set(PACKAGES) >= REQUIRED, REQUIRED - set(PACKAGES)
     problems = []
     for pkg in PACKAGES:
         module = importlib.import_module(pkg)

@@ -19,8 +19,10 @@ traceback.
 
 Numba's own cache of a package module's ``njit(cache=True)`` functions is
 checked against that module's source only, although the compiled code contains
-the functions it calls from other modules; :func:`numba_cache_depends_on` adds
-those modules' digests to the check.
+the functions it calls from other modules, and is kept next to the source;
+:func:`numba_cache_depends_on` adds those modules' digests to the check and
+keeps the compiled code in this cache, named by content, so that every install
+of the same sources shares it.
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ _DISTRIBUTIONS = ("uvms", "numba", "llvmlite", "numpy", "sympy")
 _SEAL = "# uvms-cache sha256 "
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def uvms_version() -> str:
     """The installed uvms version (the distribution's metadata).
 
@@ -81,7 +83,7 @@ def uvms_version() -> str:
         return str(getattr(sys.modules.get("uvms"), "__version__", "0+unknown"))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def toolchain() -> tuple[tuple[str, str], ...]:
     """Versions of Python and of the libraries that every key depends on.
 
@@ -159,7 +161,7 @@ def file_digest(path: str | os.PathLike[str]) -> str:
 def _dep_path(dep: Dep) -> str:
     """The source file a dependency stands for (a module is not imported to find it)."""
     if isinstance(dep, ModuleType):
-        path = getattr(dep, "__file__", None)
+        path: str | None = getattr(dep, "__file__", None)
         if not path:
             raise ValueError(f"module {dep.__name__} has no source file to digest")
         return path
@@ -220,22 +222,31 @@ def _intact(path: Path) -> bool:
     except (OSError, UnicodeError):
         return False
     body, _, last = text[:-1].rpartition("\n")
-    return (text.endswith("\n") and last.startswith(_SEAL)
-            and last[len(_SEAL):] == hashlib.sha256((body + "\n").encode()).hexdigest())
+    return (
+        text.endswith("\n")
+        and last.startswith(_SEAL)
+        and last[len(_SEAL) :] == hashlib.sha256((body + "\n").encode()).hexdigest()
+    )
 
 
 _LOADED: dict[str, ModuleType] = {}
 _LOCK = threading.RLock()
 
 
-def load_generated(kind: str, source: str | Callable[[], str], deps: Sequence[Dep] = (), *,
-                   key: str | None = None, name_prefix: str | None = None,
-                   preset: dict[str, object] | None = None,
-                   check: Callable[[ModuleType], bool] | None = None) -> ModuleType:
+def load_generated(
+    kind: str,
+    source: str | Callable[[], str],
+    deps: Sequence[Dep] = (),
+    *,
+    key: str | None = None,
+    name_prefix: str | None = None,
+    preset: dict[str, object] | None = None,
+    check: Callable[[ModuleType], bool] | None = None,
+) -> ModuleType:
     """Write a generated module into the cache (if absent) and import it, once per process.
 
     The module is ``cache_dir(kind)/<name_prefix>_<key>.py``, imported under the
-    name ``<name_prefix>_<key>`` and registered in :data:`sys.modules` (Numba's
+    name ``<name_prefix>_<key>`` and registered in ``sys.modules`` (Numba's
     cache finds a function's module by name).  The same key always gives the
     same path, so Numba's own cache of its ``njit(cache=True)`` functions is
     found again by the next process.
@@ -281,9 +292,9 @@ def load_generated(kind: str, source: str | Callable[[], str], deps: Sequence[De
         raise TypeError("load_generated: with a key, the dependencies belong in the key")
     name = f"{name_prefix or 'uvms_' + kind}_{key}"
     with _LOCK:
-        mod = _LOADED.get(name)
-        if mod is not None:
-            return mod
+        hit = _LOADED.get(name)
+        if hit is not None:
+            return hit
         path = cache_dir(kind) / f"{name}.py"
 
         def write() -> None:
@@ -313,8 +324,13 @@ def load_generated(kind: str, source: str | Callable[[], str], deps: Sequence[De
         return mod
 
 
-def load_data(path: str | os.PathLike[str], make: Callable[[], T], *,
-              dump: Callable[[T], bytes], load: Callable[[bytes], T]) -> T:
+def load_data(
+    path: str | os.PathLike[str],
+    make: Callable[[], T],
+    *,
+    dump: Callable[[T], bytes],
+    load: Callable[[bytes], T],
+) -> T:
     """Read generated data from the cache, or make it and write it.
 
     Parameters
@@ -350,28 +366,36 @@ _NUMBA_HOOK: list[bool] = []
 
 
 def numba_cache_depends_on(module_file: str | os.PathLike[str], deps: Sequence[Dep]) -> bool:
-    """Make Numba's on-disk cache of a module's functions depend on other files too.
+    """Keep Numba's on-disk cache of a module's functions in the uvms cache, keyed by content.
 
-    Numba reuses a cached ``njit(cache=True)`` function while the file that
-    defines it is unchanged, although the compiled code also contains the
-    functions it calls (and inlines) from other modules.  Called at the top of
-    a module, before its decorators run, this adds the digests of ``deps`` to
-    the freshness stamp of every cached function defined in ``module_file``:
-    an edit of a dependency recompiles them.
+    Called at the top of a module, before its decorators run.  Two things change
+    for every ``njit(cache=True)`` function defined in ``module_file``:
+
+    - Numba reuses a cached function while the file that defines it is
+      unchanged, although the compiled code also contains the functions it
+      calls (and inlines) from other modules.  The digests of ``deps`` join the
+      freshness stamp: an edit of a dependency recompiles them.
+    - Numba keeps the compiled code next to the source, in a folder named by the
+      source's path.  It is kept instead in ``cache_dir("numba")``, in a folder
+      named by :func:`cache_key` of the module's source and of ``deps``: two
+      installs of the same sources (the editable checkout, a wheel's venv, a
+      notebook kernel) share one compilation, and a read-only install still
+      caches.
 
     Parameters
     ----------
     module_file : path-like
         The calling module's ``__file__``.
     deps : sequence of module, str or path
-        The modules whose functions it calls (see :func:`cache_key`).
+        The modules whose functions it calls (see :func:`cache_key`); may be
+        empty.
 
     Returns
     -------
     bool
         Whether Numba accepted the hook (``False`` with a Numba without the
         cache-locator list, or with ``NUMBA_CACHE_LOCATOR_CLASSES`` set: then
-        only the module's own source is checked, as without this function).
+        Numba's own locators apply, as without this function).
     """
     _NUMBA_DEPS[os.path.realpath(os.fspath(module_file))] = tuple(deps)
     if not _NUMBA_HOOK:
@@ -379,35 +403,44 @@ def numba_cache_depends_on(module_file: str | os.PathLike[str], deps: Sequence[D
     return _NUMBA_HOOK[0]
 
 
+def _numba_folder(py_file: str, deps: Sequence[Dep]) -> str:
+    """The content-addressed folder of a module's compiled functions (created)."""
+    stem = Path(py_file).stem
+    key = cache_key("numba", stem, deps=(py_file, *deps))
+    return str(cache_dir("numba", f"{stem}-{key}"))
+
+
 def _install_numba_locator() -> bool:
-    """Put a locator in front of Numba's that adds dependency digests to the stamp."""
+    """Put a locator in front of Numba's: content-addressed folder, dependency digests in the stamp."""
     try:
         from numba.core import caching, config
     except ImportError:  # pragma: no cover - Numba is a dependency
         return False
-    classes = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)
-    if not isinstance(classes, list) or getattr(config, "CACHE_LOCATOR_CLASSES", None):
+    found = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)
+    if not isinstance(found, list) or getattr(config, "CACHE_LOCATOR_CLASSES", None):
         return False  # pragma: no cover - another Numba
+    classes: list[Any] = found
     base_class = getattr(caching, "_CacheLocator", object)
 
     class DependencyLocator(base_class):  # type: ignore[misc, valid-type]
-        """Numba's locator for a file, with the digests of its dependencies in the stamp."""
+        """Numba's locator for a file, in the uvms cache, with its dependencies in the stamp."""
 
-        def __init__(self, base: Any, digests: tuple[str, ...]) -> None:
+        def __init__(self, base: Any, digests: tuple[str, ...], folder: str) -> None:
             self._base = base
             self._digests = digests
+            self._folder = folder
 
         def ensure_cache_path(self) -> None:
-            self._base.ensure_cache_path()
+            os.makedirs(self._folder, exist_ok=True)
 
         def get_cache_path(self) -> str:
-            return self._base.get_cache_path()
+            return self._folder
 
         def get_source_stamp(self) -> Any:
             return (self._base.get_source_stamp(), "uvms-deps", self._digests)
 
         def get_disambiguator(self) -> str:
-            return self._base.get_disambiguator()
+            return str(self._base.get_disambiguator())
 
         @classmethod
         def from_function(cls, py_func: Any, py_file: str) -> Any:
@@ -416,14 +449,15 @@ def _install_numba_locator() -> bool:
                 if deps is None:
                     return None
                 digests = tuple(_dep_digests(deps))
-            except Exception:  # pragma: no cover - a dependency gone: Numba's own check
+                folder = _numba_folder(os.path.realpath(py_file), deps)
+            except Exception:  # pragma: no cover - a dependency gone, no cache folder: Numba's own
                 return None
             for other in classes:
                 if other is cls:
                     continue
                 base = other.from_function(py_func, py_file)
                 if base is not None:
-                    return cls(base, digests)
+                    return cls(base, digests, folder)
             return None
 
     classes.insert(0, DependencyLocator)

@@ -92,13 +92,14 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     return Path(path)
 
 
-def import_generated(path: str | os.PathLike[str], module_name: str,
-                     preset: dict[str, object] | None = None) -> ModuleType:
+def import_generated(
+    path: str | os.PathLike[str], module_name: str, preset: dict[str, object] | None = None
+) -> ModuleType:
     """Import (once per process) a generated Python module from ``path``.
 
     The model, the fuzzy engine and the simulator generate Numba modules into the
     cache folder.  Numba rebuilds a cached function's environment by importing its
-    module *by name*, so the module is registered in :data:`sys.modules` under
+    module *by name*, so the module is registered in ``sys.modules`` under
     ``module_name`` before it runs.
 
     Parameters

@@ -16,8 +16,18 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["compute_metrics", "energy", "flatten", "iae", "ise", "itae", "max_abs_error",
-           "rmse", "settling_time", "total_variation"]
+__all__ = [
+    "compute_metrics",
+    "energy",
+    "flatten",
+    "iae",
+    "ise",
+    "itae",
+    "max_abs_error",
+    "rmse",
+    "settling_time",
+    "total_variation",
+]
 
 
 def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -56,8 +66,7 @@ def max_abs_error(e: np.ndarray) -> np.ndarray | float:  # noqa: D103 - _SAMPLES
     return _per_column(e, lambda x: np.max(np.abs(x), axis=0))
 
 
-rmse.__doc__ = _SAMPLES_DOC.format(summary="Root-mean-square of the error samples, "
-                                           "``sqrt(mean(e²))``.")
+rmse.__doc__ = _SAMPLES_DOC.format(summary="Root-mean-square of the error samples, ``sqrt(mean(e²))``.")
 max_abs_error.__doc__ = _SAMPLES_DOC.format(summary="Largest ``|e|`` of the error samples.")
 
 
@@ -118,8 +127,9 @@ def _hold_widths(t: np.ndarray, period: float | None) -> np.ndarray:
     return widths
 
 
-def energy(t: np.ndarray, tau: np.ndarray, period: float | None = None,
-           end: float | None = None) -> np.ndarray | float:
+def energy(
+    t: np.ndarray, tau: np.ndarray, period: float | None = None, end: float | None = None
+) -> np.ndarray | float:
     """Control energy ``∫τ² dt`` of a zero-order-held torque.
 
     Parameters
@@ -148,13 +158,17 @@ def total_variation(tau: np.ndarray) -> np.ndarray | float:  # noqa: D103 - belo
     tau = np.asarray(tau, dtype=float)
     if tau.shape[0] < 2:
         return np.zeros(tau.shape[1:]) if tau.ndim > 1 else 0.0
-    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0)
+    tv: np.ndarray | float = np.sum(np.abs(np.diff(tau, axis=0)), axis=0)
+    return tv
 
 
-total_variation.__doc__ = _SAMPLES_DOC.replace("e : ndarray", "tau : ndarray").replace(
-    "Error samples", "Torque samples").replace("``e``", "``tau``").replace(
-    "NaN without samples", "0 with fewer than two samples").format(
-    summary="Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure).")
+total_variation.__doc__ = (
+    _SAMPLES_DOC.replace("e : ndarray", "tau : ndarray")
+    .replace("Error samples", "Torque samples")
+    .replace("``e``", "``tau``")
+    .replace("NaN without samples", "0 with fewer than two samples")
+    .format(summary="Total variation ``Σ |τ_{k+1} − τ_k|`` of the torque samples (chattering measure).")
+)
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, band: float | Sequence[float]) -> list[Any]:
@@ -195,10 +209,19 @@ def _num(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def compute_metrics(t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, tau: np.ndarray,
-                    names: Sequence[str], *, transient: float, period: float | None = None,
-                    band: float | Sequence[float] = 0.02, diverged: bool = False,
-                    diverged_at: float | None = None) -> dict[str, Any]:
+def compute_metrics(
+    t: np.ndarray,
+    q: np.ndarray,
+    q_ref: np.ndarray,
+    tau: np.ndarray,
+    names: Sequence[str],
+    *,
+    transient: float,
+    period: float | None = None,
+    band: float | Sequence[float] = 0.02,
+    diverged: bool = False,
+    diverged_at: float | None = None,
+) -> dict[str, Any]:
     """All metrics of a run, in the layout of the Simulation contract (docs/architecture.md).
 
     Parameters
@@ -226,21 +249,28 @@ def compute_metrics(t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, tau: np.nda
     e = np.asarray(q_ref, dtype=float) - np.asarray(q, dtype=float)
     after = t >= transient
     vals = {
-        "rmse": rmse(e), "iae": iae(t, e), "ise": ise(t, e), "itae": itae(t, e),
+        "rmse": rmse(e),
+        "iae": iae(t, e),
+        "ise": ise(t, e),
+        "itae": itae(t, e),
         "max_abs_error": max_abs_error(e),
         "rmse_after_transient": rmse(e[after]),
         "max_abs_error_after_transient": max_abs_error(e[after]),
-        "energy": energy(t, tau, period), "total_variation": total_variation(tau),
+        "energy": energy(t, tau, period),
+        "total_variation": total_variation(tau),
     }
     settle = settling_time(t, e, band)
     dofs = {}
     for i, name in enumerate(names):
-        d = {k: _num(np.asarray(v).reshape(-1)[i]) if np.size(v) else None
-             for k, v in vals.items()}
+        d = {k: _num(np.asarray(v).reshape(-1)[i]) if np.size(v) else None for k, v in vals.items()}
         d["settling_time"] = settle[i]
         dofs[name] = d
-    return {"dofs": dofs, "transient": float(transient), "diverged": bool(diverged),
-            "diverged_at": None if diverged_at is None else float(diverged_at)}
+    return {
+        "dofs": dofs,
+        "transient": float(transient),
+        "diverged": bool(diverged),
+        "diverged_at": None if diverged_at is None else float(diverged_at),
+    }
 
 
 def flatten(metrics: dict[str, Any]) -> dict[str, float | bool | None]:

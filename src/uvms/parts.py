@@ -1,19 +1,19 @@
 """The parts protocol: what every piece of a closed loop declares.
 
 A closed loop is composed of parts of fixed *kinds* (the order in which the
-simulator calls them each control period is in :mod:`uvms.sim.loop`):
+simulator calls them each control period is in ``uvms.sim.loop``):
 
-========== ============================================ ==========================
-kind       does                                         scenario table
-========== ============================================ ==========================
-plant      model kernels plus parameter schedules       ``[plant]``
-reference  ``q_d(t), q̇_d(t), q̈_d(t)``                   ``[reference]``
-sensor     true state -> measurement                    ``[noise]``
-tuner      controller signals -> gains                  ``[controller.tuner]``
-controller measurement, reference, gains -> τ            ``[controller]``
-actuator   commanded τ -> applied τ                     ``[actuator]``
-environment forces on the plant (``Q_d`` of Eq. 36)     ``[disturbance]``
-========== ============================================ ==========================
+=========== ======================================= ======================
+kind        does                                    scenario table
+=========== ======================================= ======================
+plant       model kernels plus parameter schedules  ``[plant]``
+reference   ``q_d(t), q̇_d(t), q̈_d(t)``              ``[reference]``
+sensor      true state -> measurement               ``[noise]``
+tuner       controller signals -> gains             ``[controller.tuner]``
+controller  measurement, reference, gains -> τ      ``[controller]``
+actuator    commanded τ -> applied τ                ``[actuator]``
+environment forces on the plant (``Q_d`` of Eq. 36) ``[disturbance]``
+=========== ======================================= ======================
 
 Each part is a frozen, validated dataclass (its parameters, with units in its
 docstring) that declares
@@ -25,7 +25,7 @@ docstring) that declares
 - its packed parameters, a tuple of contiguous float64/int64 arrays built by
   :meth:`Part.pack` for one :class:`BuildContext`;
 - its compiled functions: module-level ``numba.njit(cache=True)`` functions
-  with the fixed signature of its kind (listed in :mod:`uvms.sim.loop`).
+  with the fixed signature of its kind (listed in ``uvms.sim.loop``).
 
 Parts of one kind are registered by name in a :class:`Registry`; a scenario
 table's ``type`` picks one.  Adding a part is a new module with the class and
@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Iterator, Mapping
-from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
+from typing import Any, ClassVar, Generic, NamedTuple, Self, TypeVar
 
 import numpy as np
 
@@ -121,7 +121,7 @@ class Layout:
         off = self.offsets(n)
         if state.shape != (int(off[-1]),):
             raise ValueError(f"state has shape {state.shape}, the layout needs ({off[-1]},)")
-        return {name: state[off[i]:off[i + 1]] for i, name in enumerate(self.names)}
+        return {name: state[off[i] : off[i + 1]] for i, name in enumerate(self.names)}
 
 
 EMPTY = Layout()
@@ -149,14 +149,14 @@ class PerDof(NamedTuple):
 class Part:
     """Base class of every part (see the module docstring).
 
-    Subclasses set :attr:`kind` and :attr:`type_name`, declare their scenario keys
+    Subclasses set :attr:`kind` and ``type_name``, declare their scenario keys
     (:attr:`keys`, :attr:`defaults` and, for one-value-per-coordinate keys,
-    :attr:`per_dof`), their :attr:`layout`, and implement :meth:`functions` and,
+    ``per_dof``), their ``layout``, and implement :meth:`functions` and,
     when they have parameters, :meth:`pack`.  The generic :meth:`resolve` and
-    :meth:`from_config` handle tables whose keys are all declared in :attr:`per_dof`.
+    :meth:`from_config` handle tables whose keys are all declared in ``per_dof``.
     """
 
-    #: Kind of part (one of :data:`KINDS`).
+    #: Kind of part (one of ``KINDS``).
     kind: ClassVar[str] = ""
     #: Registry name (the scenario table's ``type``).
     type_name: ClassVar[str] = ""
@@ -166,10 +166,10 @@ class Part:
     defaults: ClassVar[dict[str, Any]] = {}
     #: Keys holding one value per coordinate, with their field, default and rule.
     per_dof: ClassVar[dict[str, PerDof]] = {}
-    #: Other keys, and defaults of keys that are not in :attr:`per_dof`.
+    #: Other keys, and defaults of keys that are not in ``per_dof``.
     special_keys: ClassVar[tuple[str, ...]] = ()
     special_defaults: ClassVar[dict[str, Any]] = {}
-    #: Declaration of every key that is not in :attr:`per_dof` (its validator uses it).
+    #: Declaration of every key that is not in ``per_dof`` (its validator uses it).
     special_specs: ClassVar[dict[str, Spec]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
@@ -180,15 +180,15 @@ class Part:
         if "keys" not in own and ("per_dof" in own or "special_keys" in own):
             cls.keys = (*cls.special_keys, *(k for k in cls.per_dof if k not in cls.special_keys))
         if "defaults" not in own and ("per_dof" in own or "special_defaults" in own):
-            cls.defaults = {**cls.special_defaults,
-                            **{k: d.default for k, d in cls.per_dof.items()}}
+            cls.defaults = {**cls.special_defaults, **{k: d.default for k, d in cls.per_dof.items()}}
+
     #: Named blocks of the discrete state.
     layout: ClassVar[Layout] = EMPTY
     #: Stage name -> name of the class attribute holding its compiled function.
     stages: ClassVar[dict[str, str]] = {}
 
     def state_size(self, n: int) -> int:
-        """Length of the part's discrete state for ``n`` coordinates (:attr:`layout`)."""
+        """Length of the part's discrete state for ``n`` coordinates (``layout``)."""
         return self.layout.size(n)
 
     def initial_state(self, ctx: BuildContext) -> np.ndarray:
@@ -215,7 +215,7 @@ class Part:
         return (np.zeros(1),)
 
     def functions(self) -> dict[str, Callable[..., Any]]:
-        """The part's compiled functions by stage name (signatures in :mod:`uvms.sim.loop`).
+        """The part's compiled functions by stage name (signatures in ``uvms.sim.loop``).
 
         Returns
         -------
@@ -228,8 +228,8 @@ class Part:
     def key_specs(cls) -> dict[str, Spec]:
         """Every key of the part's table (``type`` aside) with its declaration.
 
-        What the key table (:func:`uvms.scenarios.keys.key_table`) lists: the keys of
-        :attr:`per_dof` as ``per_dof`` specs, the others from :attr:`special_specs`.
+        What the key table (``uvms.scenarios.keys.key_table``) lists: the keys of
+        ``per_dof`` as ``per_dof`` specs, the others from :attr:`special_specs`.
 
         Returns
         -------
@@ -256,8 +256,7 @@ class Part:
 
     @classmethod
     def _checked(cls, cfg: Mapping[str, Any], n: int, prefix: str, key: str) -> tuple[float, ...]:
-        return per_dof(f"{prefix}.{key}", cfg.get(key, cls.defaults[key]), n,
-                       rng=cls.per_dof[key].rule)
+        return per_dof(f"{prefix}.{key}", cfg.get(key, cls.defaults[key]), n, rng=cls.per_dof[key].rule)
 
     @classmethod
     def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
@@ -292,18 +291,17 @@ class Part:
         return out
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> Part:
+    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> Self:
         """Build the part from its (resolved) scenario table; arguments as :meth:`resolve`.
 
-        The generic version fills the fields of :attr:`per_dof`; a part with other keys
+        The generic version fills the fields of ``per_dof``; a part with other keys
         overrides it.
         """
         check_keys(cfg, ("type", *cls.keys), prefix)
-        return cls(**{d.field: cls._checked(cfg, n, prefix, key)  # type: ignore[arg-type]
-                      for key, d in cls.per_dof.items()})
+        return cls(**{d.field: cls._checked(cfg, n, prefix, key) for key, d in cls.per_dof.items()})
 
 
-P = TypeVar("P", bound=type)
+P = TypeVar("P", bound="type[Part]")
 
 
 class Registry(Generic[P]):
@@ -335,7 +333,7 @@ class Registry(Generic[P]):
         type
             ``cls``.
         """
-        name = cls.type_name  # type: ignore[attr-defined]
+        name = cls.type_name
         if not name:
             raise ValueError(f"{cls.__name__} has no type_name")
         self._classes[name] = cls
@@ -361,8 +359,9 @@ class Registry(Generic[P]):
             If ``name`` is not a registered name (or not a string).
         """
         if not isinstance(name, str) or name not in self._classes:
-            raise ConfigError(field or self.field, f"unknown {self.kind} {name!r}",
-                              ", ".join(sorted(self._classes)))
+            raise ConfigError(
+                field or self.field, f"unknown {self.kind} {name!r}", ", ".join(sorted(self._classes))
+            )
         return self._classes[name]
 
     def __contains__(self, name: object) -> bool:
@@ -387,7 +386,7 @@ class Registry(Generic[P]):
 
 
 def check_keys(cfg: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
-    """Raise :class:`ConfigError` naming the first key of ``cfg`` not in ``allowed``.
+    """Raise :class:`~uvms.errors.ConfigError` naming the first key of ``cfg`` not in ``allowed``.
 
     Parameters
     ----------
@@ -400,5 +399,6 @@ def check_keys(cfg: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) ->
     """
     for key in cfg:
         if key not in allowed:
-            raise ConfigError(f"{prefix}.{key}" if prefix else str(key), "unknown key",
-                              ", ".join(sorted(allowed)))
+            raise ConfigError(
+                f"{prefix}.{key}" if prefix else str(key), "unknown key", ", ".join(sorted(allowed))
+            )

@@ -12,9 +12,12 @@ from uvms.sim import Result, simulate
 __all__ = ["run"]
 
 
-def run(scenario: str | os.PathLike[str] | Mapping[str, Any] | Scenario,
-        overrides: Mapping[str, Any] | Sequence[str] | None = None, *,
-        progress: Callable[[int, int], None] | None = None) -> Result:
+def run(
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | Scenario,
+    overrides: Mapping[str, Any] | Sequence[str] | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> Result:
     """Run one scenario and return its :class:`~uvms.sim.Result` (no file I/O, no plots).
 
     Parameters
@@ -35,5 +38,12 @@ def run(scenario: str | os.PathLike[str] | Mapping[str, Any] | Scenario,
     """
     sc = load(scenario, overrides)
     setup = sc.setup
-    return simulate(setup.system, setup.duration, q0=setup.q0, qd0=setup.qd0,
-                    options=setup.options, progress=progress, scenario=sc.to_dict())
+    return simulate(
+        setup.system,
+        setup.duration,
+        q0=setup.q0,
+        qd0=setup.qd0,
+        options=setup.options,
+        progress=progress,
+        scenario=sc.to_dict(),
+    )

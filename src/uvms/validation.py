@@ -16,8 +16,24 @@ import numpy as np
 
 from uvms.errors import ConfigError, FileFormatError
 
-__all__ = ["Range", "Spec", "REAL", "POSITIVE", "NONNEGATIVE", "check_real", "check_range", "check_positive", "check_nonnegative", "check_vector", "check_state",
-           "per_dof", "check_choice", "check_int", "type_name", "decode_utf8"]
+__all__ = [
+    "Range",
+    "Spec",
+    "REAL",
+    "POSITIVE",
+    "NONNEGATIVE",
+    "check_real",
+    "check_range",
+    "check_positive",
+    "check_nonnegative",
+    "check_vector",
+    "check_state",
+    "per_dof",
+    "check_choice",
+    "check_int",
+    "type_name",
+    "decode_utf8",
+]
 
 
 def type_name(value: object) -> str:
@@ -46,7 +62,7 @@ def type_name(value: object) -> str:
 
 
 def check_real(field: str, value: object) -> float:
-    """Return ``value`` as a finite float or raise :class:`ConfigError`.
+    """Return ``value`` as a finite float or raise :class:`~uvms.errors.ConfigError`.
 
     Parameters
     ----------
@@ -102,8 +118,10 @@ def check_range(
     float
         The value as a float.
     """
-    return Range(low=low, high=high, low_open=low_open, high_open=high_open,
-                 unit=unit).check(field, value)
+    checked: float = Range(low=low, high=high, low_open=low_open, high_open=high_open, unit=unit).check(
+        field, value
+    )
+    return checked
 
 
 def check_positive(field: str, value: object, unit: str = "") -> float:
@@ -229,9 +247,11 @@ def per_dof(field: str, value: Any, n: int, *, rng: Range | None = None) -> tupl
     """
     if isinstance(value, (list, tuple, np.ndarray)):
         if len(value) != n:
-            raise ConfigError(field,
-                              f"must have {n} entries (one per coordinate), got {len(value)}",
-                              f"a number or a list of {n} numbers")
+            raise ConfigError(
+                field,
+                f"must have {n} entries (one per coordinate), got {len(value)}",
+                f"a number or a list of {n} numbers",
+            )
         vals = tuple(check_real(f"{field}[{i}]", v) for i, v in enumerate(value))
     else:
         vals = (check_real(field, value),) * n
@@ -270,7 +290,7 @@ def check_choice(field: str, value: object, choices: Sequence[str]) -> str:
 
 
 def decode_utf8(data: bytes, path: str, hint: str = "", *, bom: bool = False) -> str:
-    """Decode a file's bytes as UTF-8, or raise a :class:`FileFormatError` saying where not.
+    """Decode a file's bytes as UTF-8, or raise a :class:`~uvms.errors.FileFormatError` saying where not.
 
     Parameters
     ----------
@@ -297,8 +317,11 @@ def decode_utf8(data: bytes, path: str, hint: str = "", *, bom: bool = False) ->
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise FileFormatError(path, line, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
-                              f"column {col}, offset {exc.start}){hint}") from None
+        raise FileFormatError(
+            path,
+            line,
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x} at column {col}, offset {exc.start}){hint}",
+        ) from None
 
 
 def check_int(field: str, value: object, low: int, high: int | None = None) -> int:
@@ -327,7 +350,7 @@ class Range:
     """The type and interval of one number: what a validator checks and the key table lists.
 
     One declaration per key: the validator calls :meth:`check`, the key table
-    (:func:`uvms.scenarios.keys.key_table`) and the fuzz tests read the bounds.
+    (``uvms.scenarios.keys.key_table``) and the fuzz tests read the bounds.
 
     Parameters
     ----------
@@ -377,8 +400,9 @@ class Range:
         """
         if self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise ConfigError(field, f"must be an integer, got {type_name(value)} {value!r}",
-                                  self.allowed())
+                raise ConfigError(
+                    field, f"must be an integer, got {type_name(value)} {value!r}", self.allowed()
+                )
             i = int(value)
             # compared as integers: 2**63 - 1 and 2**63 are one float
             if not self.contains(i):
@@ -437,7 +461,7 @@ class Spec:
     Parameters
     ----------
     shape : str
-        One of :data:`SHAPES`.
+        One of ``SHAPES``.
     range : Range or tuple of Range or None
         The numbers' range (``"list"``: one per entry).
     choices : tuple of str
@@ -478,7 +502,7 @@ class Spec:
             ranges = self.range
             assert isinstance(ranges, tuple)
             v = check_vector(field, value, len(ranges))
-            return tuple(r.check(f"{field}[{i}]", x) for i, (x, r) in enumerate(zip(v, ranges)))
+            return tuple(r.check(f"{field}[{i}]", x) for i, (x, r) in enumerate(zip(v, ranges, strict=True)))
         if self.shape == "choice":
             return check_choice(field, value, self.choices)
         if self.shape == "text":
@@ -490,11 +514,21 @@ class Spec:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         rng = self.range
-        return {"shape": self.shape, "means": SHAPES[self.shape],
-                "range": (None if rng is None else
-                          [r.to_dict() for r in rng] if isinstance(rng, tuple) else rng.to_dict()),
-                "allowed": self.allowed(), "choices": list(self.choices),
-                "default": self.default, "doc": self.doc}
+        return {
+            "shape": self.shape,
+            "means": SHAPES[self.shape],
+            "range": (
+                None
+                if rng is None
+                else [r.to_dict() for r in rng]
+                if isinstance(rng, tuple)
+                else rng.to_dict()
+            ),
+            "allowed": self.allowed(),
+            "choices": list(self.choices),
+            "default": self.default,
+            "doc": self.doc,
+        }
 
     def allowed(self) -> str:
         """The allowed values in words."""

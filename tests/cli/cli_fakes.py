@@ -57,14 +57,19 @@ def sample_period(scenario: dict, dt: float = 0.01) -> float:
     return period * max(1, round(dt / period))
 
 
-def result_from_scenario(scenario: dict, *, decay: float = 1.0, smc_like: bool = False,
-                         diverge_at: float | None = None, dt: float = 0.01) -> FakeResult:
+def result_from_scenario(
+    scenario: dict,
+    *,
+    decay: float = 1.0,
+    smc_like: bool = False,
+    diverge_at: float | None = None,
+    dt: float = 0.01,
+) -> FakeResult:
     """A fake 4-DOF run of a resolved scenario dict (see the module docstring)."""
     assert scenario["plant"]["model"] == MODEL, scenario["plant"]["model"]
     step = sample_period(scenario, dt)
     t = np.arange(int(round(scenario["duration"] / step)) + 1) * step
-    ref = np.stack([np.sin(t), np.cos(t), np.pi * (1 - np.exp(-t / 2)),
-                    np.pi * (1 - np.exp(-t / 2))], axis=1)
+    ref = np.stack([np.sin(t), np.cos(t), np.pi * (1 - np.exp(-t / 2)), np.pi * (1 - np.exp(-t / 2))], axis=1)
     q = ref * (1 - np.exp(-decay * t))[:, None]
     if smc_like:
         bump = np.where((t >= 2) & (t <= 5), np.sin(np.pi * (t - 2) / 3) ** 2, 0.0)
@@ -81,15 +86,34 @@ def result_from_scenario(scenario: dict, *, decay: float = 1.0, smc_like: bool =
         t, ref, q, tau, k = t[keep], ref[keep], q[keep], tau[keep], k[keep]
     at = float(t[-1]) if diverged else None
     cfg = scenario["metrics"]
-    metrics = compute_metrics(t, q, ref, tau, NAMES, transient=cfg["transient"], period=step,
-                              band=cfg["settling_band"], diverged=diverged, diverged_at=at)
-    message = (f"diverged: |q| exceeded 1000 at t = {at:.4g} s" if diverged
-               else f"completed {scenario['duration']:g} s")
+    metrics = compute_metrics(
+        t,
+        q,
+        ref,
+        tau,
+        NAMES,
+        transient=cfg["transient"],
+        period=step,
+        band=cfg["settling_band"],
+        diverged=diverged,
+        diverged_at=at,
+    )
+    message = (
+        f"diverged: |q| exceeded 1000 at t = {at:.4g} s"
+        if diverged
+        else f"completed {scenario['duration']:g} s"
+    )
     return FakeResult(NAMES, t, q, ref, tau, k, metrics, scenario, diverged, at, message)
 
 
-def make_result(scenario: str = "paper-fig10", overrides: dict | None = None, *,
-                name: str | None = None, duration: float | None = None, **signal) -> FakeResult:
+def make_result(
+    scenario: str = "paper-fig10",
+    overrides: dict | None = None,
+    *,
+    name: str | None = None,
+    duration: float | None = None,
+    **signal,
+) -> FakeResult:
     """A fake run of a shipped scenario; ``name`` and ``duration`` are overrides too."""
     overrides = dict(overrides or {})
     if name is not None:
@@ -101,12 +125,14 @@ def make_result(scenario: str = "paper-fig10", overrides: dict | None = None, *,
 
 #: Signal of each shipped scenario's fake run; ``diverge_frac``: diverges at that
 #: fraction of the duration (the literal Fig. 11).
-KNOWN = {"paper-fig9-smc": dict(smc_like=True),
-         "paper-tdc": dict(decay=0.3),
-         "paper-fig10": dict(decay=0.5),
-         "paper-fig10-calibrated": dict(decay=3.0),
-         "paper-fig11": dict(diverge_frac=0.6),
-         "paper-fig11-calibrated": dict(decay=2.0)}
+KNOWN = {
+    "paper-fig9-smc": dict(smc_like=True),
+    "paper-tdc": dict(decay=0.3),
+    "paper-fig10": dict(decay=0.5),
+    "paper-fig10-calibrated": dict(decay=3.0),
+    "paper-fig11": dict(diverge_frac=0.6),
+    "paper-fig11-calibrated": dict(decay=2.0),
+}
 
 
 def fake_run(scenario, overrides=None, *, progress=None) -> FakeResult:

@@ -39,10 +39,15 @@ ROWS = key_table()
 SHIPPED = ("paper-fig10-calibrated", "paper-fig11-calibrated", "paper-fig9-smc", "paper-tdc")
 DURATION = 0.02
 BASES = {name: load(name, {"duration": DURATION}).to_dict() for name in SHIPPED}
-BASE8 = {"name": "eight", "duration": DURATION, "plant": {"model": "paper-8dof"},
-         "controller": {"type": "pid"}}
-FIS_FILES = {p.name: p.read_bytes() for p in (ROOT / "src/uvms/fuzzy/data").iterdir()
-             if p.suffix in (".fis", ".fll")}
+BASE8 = {
+    "name": "eight",
+    "duration": DURATION,
+    "plant": {"model": "paper-8dof"},
+    "controller": {"type": "pid"},
+}
+FIS_FILES = {
+    p.name: p.read_bytes() for p in (ROOT / "src/uvms/fuzzy/data").iterdir() if p.suffix in (".fis", ".fll")
+}
 SWEEP_SPECS = {p.name: p.read_text(encoding="utf-8") for p in (ROOT / "examples").glob("*.toml")}
 RUN_FLAGS = ["--no-plots", "--no-progress"]
 
@@ -97,9 +102,11 @@ def _set(d: dict, dotted: str, value: Any) -> None:
 
 
 def _matches(base: dict, row) -> bool:
-    return all(_get(base, k) == v or (k == "controller.tuner.type" and v == "fuzzy"
-                                      and _get(base, "controller.tuner.type") == "fuzzy")
-               for k, v in row.when)
+    return all(
+        _get(base, k) == v
+        or (k == "controller.tuner.type" and v == "fuzzy" and _get(base, "controller.tuner.type") == "fuzzy")
+        for k, v in row.when
+    )
 
 
 def runnable_rows(eight: bool = False) -> list:
@@ -111,9 +118,13 @@ def runnable_rows(eight: bool = False) -> list:
     from uvms.model import MODELS
 
     structural = {f"plant.{k}" for e in MODELS.values() for k in e.structural}
-    return [r for r in ROWS if (dict(r.when).get("plant.model") == "paper-8dof") == eight
-            and r.key not in structural
-            and (eight or any(_matches(b, r) for b in BASES.values()))]
+    return [
+        r
+        for r in ROWS
+        if (dict(r.when).get("plant.model") == "paper-8dof") == eight
+        and r.key not in structural
+        and (eight or any(_matches(b, r) for b in BASES.values()))
+    ]
 
 
 @st.composite
@@ -148,14 +159,38 @@ def key_cases(draw, rows=ROWS, allow_inside: bool = True, switch_types: bool = T
         argv += ["--set", s]
     argv += ["--out", "{tmp}/out", *RUN_FLAGS]
     data = dumps_toml(base).encode()
-    return Case(argv, {"case.toml": data}, row.key if out_side else None, "out",
-                f"{row.key}={value!r} ({'outside' if out_side else 'inside'})"
-                + (f" with {sets}" if sets else ""))
+    return Case(
+        argv,
+        {"case.toml": data},
+        row.key if out_side else None,
+        "out",
+        f"{row.key}={value!r} ({'outside' if out_side else 'inside'})" + (f" with {sets}" if sets else ""),
+    )
 
 
-GARBAGE = st.one_of(st.text(max_size=10), st.sampled_from(
-    ["[1, 2", "{a = 1}", "[[1], 2]", "1e999", "-0", "true", "''", "[]", "{}", "nan", "-inf",
-     "0x10", "1_000", "1979-05-27", "'\\u0000'", "\"\\ud800\""]))
+GARBAGE = st.one_of(
+    st.text(max_size=10),
+    st.sampled_from(
+        [
+            "[1, 2",
+            "{a = 1}",
+            "[[1], 2]",
+            "1e999",
+            "-0",
+            "true",
+            "''",
+            "[]",
+            "{}",
+            "nan",
+            "-inf",
+            "0x10",
+            "1_000",
+            "1979-05-27",
+            "'\\u0000'",
+            '"\\ud800"',
+        ]
+    ),
+)
 
 
 @st.composite
@@ -163,13 +198,45 @@ def set_cases(draw) -> Case:
     """``--set KEY=TEXT`` with a key of the table and text that may be no value of it."""
     row = draw(st.sampled_from(runnable_rows()))
     text = draw(GARBAGE)
-    return Case(["run", "paper-fig10-calibrated", "--set", f"duration={DURATION}",
-                 "--set", f"{row.key}={text}", "--out", "{tmp}/out", *RUN_FLAGS], {}, None,
-                "out", f"--set {row.key}={text!r}")
+    return Case(
+        [
+            "run",
+            "paper-fig10-calibrated",
+            "--set",
+            f"duration={DURATION}",
+            "--set",
+            f"{row.key}={text}",
+            "--out",
+            "{tmp}/out",
+            *RUN_FLAGS,
+        ],
+        {},
+        None,
+        "out",
+        f"--set {row.key}={text!r}",
+    )
 
 
-HOSTILE_TOKENS = ["nan", "inf", "-inf", "1e999", "-1", "0", "", "abc", "9" * 400, "1e-320",
-                  "[", "]", "'", "=", ",", "\x00", "1,2", "-0"]
+HOSTILE_TOKENS = [
+    "nan",
+    "inf",
+    "-inf",
+    "1e999",
+    "-1",
+    "0",
+    "",
+    "abc",
+    "9" * 400,
+    "1e-320",
+    "[",
+    "]",
+    "'",
+    "=",
+    ",",
+    "\x00",
+    "1,2",
+    "-0",
+]
 
 
 @st.composite
@@ -194,7 +261,7 @@ def fis_cases(draw) -> Case:
         tok = draw(st.sampled_from(HOSTILE_TOKENS)).encode()
         if nums:
             m = nums[draw(st.integers(0, len(nums) - 1))]
-            lines[i] = lines[i][: m.start()] + tok + lines[i][m.end():]
+            lines[i] = lines[i][: m.start()] + tok + lines[i][m.end() :]
         else:
             lines[i] += tok
     else:
@@ -202,8 +269,13 @@ def fis_cases(draw) -> Case:
     body = b"\n".join(lines)
     mode = draw(st.sampled_from([[], ["--mode", "matlab", "--n-samples", "101"]]))
     point = draw(st.sampled_from([["-i", "s=0.1", "-i", "sdot=-0.2"], ["-i", "s=2"], []]))
-    return Case(["fuzzy", "eval", f"{{tmp}}/{name}", *mode, *point], {name: body}, None, None,
-                f"{name}: {how} line {i}")
+    return Case(
+        ["fuzzy", "eval", f"{{tmp}}/{name}", *mode, *point],
+        {name: body},
+        None,
+        None,
+        f"{name}: {how} line {i}",
+    )
 
 
 @st.composite
@@ -221,12 +293,17 @@ def sweep_cases(draw) -> Case:
 
     walk(spec)
     path = draw(st.sampled_from(sorted(paths, key=str)))
-    value = draw(st.one_of(
-        st.sampled_from([0, -1, 1e308, -1e308, 10**12, 2**63, "x", True, [], {}, [1.0], 0.5]),
-        st.lists(st.sampled_from([0.0, 1.0, -1.0, 1e308]), max_size=4),
-        st.dictionaries(st.sampled_from(["dist", "low", "high", "linspace", "scale", "n"]),
-                        st.sampled_from([0, 1, -1, 1e308, "uniform", "normal", [0, 1, 3]]),
-                        max_size=3)))
+    value = draw(
+        st.one_of(
+            st.sampled_from([0, -1, 1e308, -1e308, 10**12, 2**63, "x", True, [], {}, [1.0], 0.5]),
+            st.lists(st.sampled_from([0.0, 1.0, -1.0, 1e308]), max_size=4),
+            st.dictionaries(
+                st.sampled_from(["dist", "low", "high", "linspace", "scale", "n"]),
+                st.sampled_from([0, 1, -1, 1e308, "uniform", "normal", [0, 1, 3]]),
+                max_size=3,
+            ),
+        )
+    )
     d = spec
     for k in path[:-1]:
         d = d[k]
@@ -235,14 +312,18 @@ def sweep_cases(draw) -> Case:
         text = dumps_toml(spec)
     except (TypeError, ValueError):
         text = SWEEP_SPECS[name] + "\nnonsense = [\n"
-    return Case(["sweep", "check", f"{{tmp}}/{name}"], {name: text.encode()}, None, None,
-                f"{name}: {'.'.join(path)} = {value!r}")
+    return Case(
+        ["sweep", "check", f"{{tmp}}/{name}"],
+        {name: text.encode()},
+        None,
+        None,
+        f"{name}: {'.'.join(path)} = {value!r}",
+    )
 
 
 def any_case(switch_types: bool = True):
     """Every generator, for the long profile."""
-    return st.one_of(key_cases(ROWS, switch_types=switch_types), set_cases(), fis_cases(),
-                     sweep_cases())
+    return st.one_of(key_cases(ROWS, switch_types=switch_types), set_cases(), fis_cases(), sweep_cases())
 
 
 def judge(case: Case, code: int, err: str, tmp: pathlib.Path) -> str:
@@ -270,7 +351,7 @@ def judge(case: Case, code: int, err: str, tmp: pathlib.Path) -> str:
         else:
             assert len(lines) == 1 and lines[0].startswith("uvms: error: "), (case.what, err)
         if case.refuse:
-            head = lines[-1][len("uvms: error: "):]
+            head = lines[-1][len("uvms: error: ") :]
             assert head.startswith((case.refuse + ":", case.refuse + "[")), (case.what, err)
         assert out is None or not out.exists(), (case.what, "refused but wrote", err)
         return "refused"

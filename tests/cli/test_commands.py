@@ -56,9 +56,24 @@ TIGHT = dict(rel=1e-12, abs=1e-300)  # the CSV holds the recorded floats exactly
 @pytest.fixture(scope="module")
 def fig10_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("fig10")
-    assert main(["run", "paper-fig10", "--out", str(out), "--set", "duration=1.0",
-                 "--set", "metrics.transient=0.4", "--set", "metrics.settling_band=0.05",
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "paper-fig10",
+                "--out",
+                str(out),
+                "--set",
+                "duration=1.0",
+                "--set",
+                "metrics.transient=0.4",
+                "--set",
+                "metrics.settling_band=0.05",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -68,15 +83,14 @@ def test_run_files_are_consistent(fig10_run):
     assert scen["name"] == "paper-fig10" and scen["duration"] == 1.0  # the --set value
     assert set(scen["versions"]) >= {"uvms", "numpy", "scipy", "numba", "python"}
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
-    assert header == (["t"] + [f"{p}{n}" for p in ("q_", "q_ref_", "e_", "tau_", "kfuzz_")
-                               for n in NAMES])
+    assert header == (["t"] + [f"{p}{n}" for p in ("q_", "q_ref_", "e_", "tau_", "kfuzz_") for n in NAMES])
     table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     L, every = scen["controller"]["L"], scen["sim"]["record_every"]
     steps = round(scen["duration"] / L)
     assert table.shape[0] in (steps // every + 1, steps // every)
     t = table[:, 0]
     assert t[0] == 0.0 and np.allclose(np.diff(t), L * every)
-    q, q_ref, e, tau, k = (table[:, 1 + 4 * g: 5 + 4 * g] for g in range(5))
+    q, q_ref, e, tau, k = (table[:, 1 + 4 * g : 5 + 4 * g] for g in range(5))
     assert np.array_equal(e, q_ref - q)
     assert np.isfinite(k).all() and (k >= 0).all() and (k <= 1).all()  # fuzzy gains on [0, 1]
 
@@ -89,14 +103,22 @@ def test_run_files_are_consistent(fig10_run):
     for i, dof in enumerate(NAMES):
         m = metrics["dofs"][dof]
         ei, taui = e[:, i], tau[:, i]
-        assert set(m) == {"rmse", "iae", "ise", "itae", "max_abs_error", "rmse_after_transient",
-                          "max_abs_error_after_transient", "energy", "total_variation",
-                          "settling_time"}
+        assert set(m) == {
+            "rmse",
+            "iae",
+            "ise",
+            "itae",
+            "max_abs_error",
+            "rmse_after_transient",
+            "max_abs_error_after_transient",
+            "energy",
+            "total_variation",
+            "settling_time",
+        }
         assert m["max_abs_error"] == np.max(np.abs(ei))
         assert m["max_abs_error_after_transient"] == np.max(np.abs(ei[after]))
         assert m["rmse"] == pytest.approx(math.sqrt(np.mean(ei**2)), **TIGHT)
-        assert m["rmse_after_transient"] == pytest.approx(math.sqrt(np.mean(ei[after] ** 2)),
-                                                          **TIGHT)
+        assert m["rmse_after_transient"] == pytest.approx(math.sqrt(np.mean(ei[after] ** 2)), **TIGHT)
         assert m["iae"] == pytest.approx(_trapz(np.abs(ei), t), **TIGHT)
         assert m["ise"] == pytest.approx(_trapz(ei**2, t), **TIGHT)
         assert m["itae"] == pytest.approx(_trapz(t * np.abs(ei), t), **TIGHT)
@@ -112,32 +134,40 @@ def test_run_files_are_consistent(fig10_run):
 
 
 def test_a_runs_scenario_copy_reruns_bit_for_bit(fig10_run, tmp_path):
-    assert main(["run", str(fig10_run / "scenario.toml"), "--out", str(tmp_path), "--no-plots",
-                 "--no-progress"]) == 0
-    assert ((tmp_path / "timeseries.csv").read_bytes()
-            == (fig10_run / "timeseries.csv").read_bytes())
+    assert (
+        main(["run", str(fig10_run / "scenario.toml"), "--out", str(tmp_path), "--no-plots", "--no-progress"])
+        == 0
+    )
+    assert (tmp_path / "timeseries.csv").read_bytes() == (fig10_run / "timeseries.csv").read_bytes()
 
 
 def test_console_script_runs_and_reports_errors(tmp_path):
     out = tmp_path / "smc"
-    proc = subprocess.run([UVMS, "run", "paper-fig9-smc", "--out", str(out), "--set",
-                           "duration=0.5", "--no-plots"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [UVMS, "run", "paper-fig9-smc", "--out", str(out), "--set", "duration=0.5", "--no-plots"],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("paper-fig9-smc: ")
     assert np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1).shape[1] == 21
-    proc = subprocess.run([UVMS, "run", "no-such-scenario", "--out", str(tmp_path / "x")],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [UVMS, "run", "no-such-scenario", "--out", str(tmp_path / "x")], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     _one_line_error(proc.stderr, "no-such-scenario")
     assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.parametrize("sets, words", [
-    (["controller.L=-0.001"], ["controller.L"]),
-    (["controller.bogus=1"], ["controller.bogus"]),
-    (["duration=abc"], ["duration"]),
-    (["duration"], ["--set: expected KEY=VALUE"]),
-])
+@pytest.mark.parametrize(
+    "sets, words",
+    [
+        (["controller.L=-0.001"], ["controller.L"]),
+        (["controller.bogus=1"], ["controller.bogus"]),
+        (["duration=abc"], ["duration"]),
+        (["duration"], ["--set: expected KEY=VALUE"]),
+    ],
+)
 def test_bad_set_values_name_the_key(tmp_path, capsys, sets, words):
     argv = ["run", "paper-fig10", "--out", str(tmp_path / "out"), "--no-progress"]
     for s in sets:
@@ -153,8 +183,9 @@ def test_bad_scenario_files(tmp_path, capsys):
     assert main(["run", str(broken), "--out", str(tmp_path / "o1")]) == 2
     _one_line_error(capsys.readouterr().err, "broken.toml")
     unknown = tmp_path / "unknown.toml"
-    unknown.write_text('name = "u"\n[plant]\nmodel = "paper-4dof"\n[controller]\ntype = "pid"\n'
-                       'L = 0.001\nwobble = 3\n')
+    unknown.write_text(
+        'name = "u"\n[plant]\nmodel = "paper-4dof"\n[controller]\ntype = "pid"\nL = 0.001\nwobble = 3\n'
+    )
     assert main(["run", str(unknown), "--out", str(tmp_path / "o2")]) == 2
     _one_line_error(capsys.readouterr().err, "controller.wobble")
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
@@ -177,8 +208,21 @@ def test_unwritable_out(tmp_path, capsys):
 
 def test_compare_real_runs(fig10_run, tmp_path, capsys):
     out = tmp_path / "cmp"
-    assert main(["compare", str(fig10_run), "paper-tdc", "--set", "duration=1.0",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                str(fig10_run),
+                "paper-tdc",
+                "--set",
+                "duration=1.0",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert text.splitlines()[0].split() == ["metric", "paper-fig10", "paper-tdc"]
     saved = json.loads((fig10_run / "metrics.json").read_text())

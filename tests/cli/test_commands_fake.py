@@ -34,8 +34,7 @@ def _one_line_error(capsys, *words):
 
 def test_run_writes_files_and_prints_summary(tmp_path, capsys, fake_sim):
     out = tmp_path / "out"
-    assert main(["run", "paper-fig10", "--out", str(out), "--set", "duration=3",
-                 "--no-progress"]) == 0
+    assert main(["run", "paper-fig10", "--out", str(out), "--set", "duration=3", "--no-progress"]) == 0
     stdout = capsys.readouterr().out
     assert stdout.startswith("paper-fig10: ok")
     table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
@@ -49,10 +48,22 @@ def test_run_writes_files_and_prints_summary(tmp_path, capsys, fake_sim):
 
 
 def test_run_no_plots_writes_only_data(tmp_path, fake_sim):
-    assert main(["run", "paper-fig10", "--out", str(tmp_path), "--set", "duration=1",
-                 "--no-plots", "--no-progress"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "scenario.toml",
-                                                           "timeseries.csv"]
+    assert (
+        main(
+            [
+                "run",
+                "paper-fig10",
+                "--out",
+                str(tmp_path),
+                "--set",
+                "duration=1",
+                "--no-plots",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "scenario.toml", "timeseries.csv"]
 
 
 def test_run_loads_the_scenario_once_and_runs_that(tmp_path, monkeypatch):
@@ -70,28 +81,51 @@ def test_run_loads_the_scenario_once_and_runs_that(tmp_path, monkeypatch):
 
     monkeypatch.setattr(uvms.scenarios, "load", counting_load)
     monkeypatch.setattr(uvms.runner, "run", recording_run)
-    assert main(["run", "paper-fig10", "--out", str(tmp_path), "--set", "controller.L=0.002",
-                 "--set", "duration=1", "--no-plots", "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "paper-fig10",
+                "--out",
+                str(tmp_path),
+                "--set",
+                "controller.L=0.002",
+                "--set",
+                "duration=1",
+                "--no-plots",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert len(loads) == 1 and len(runs) == 1
     assert runs[0][0] is loads[0] and runs[0][1] is None  # the loaded scenario, as it is
     assert loads[0].get("controller.L") == 0.002 and loads[0].get("duration") == 1.0
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["run", "no-such-scenario"],
-     ["scenario: no shipped scenario or file named 'no-such-scenario' (allowed: paper-fig10, "]),
-    (["run", "paper-fig10", "--set", "duration"], ["--set: expected KEY=VALUE, got 'duration'"]),
-    (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number, got a string 'abc'"]),
-    (["run", "paper-fig10", "--set", "duration=-1"],
-     ["duration: out of range, got -1 (allowed: (0, "]),
-    (["run", "paper-fig10", "--set", "controller.wobble=1"],
-     ["controller.wobble: unknown key (allowed: L, M_bar, "]),
-    (["compare", "paper-fig10"], ["compare: needs at least two runs"]),
-    (["compare", "paper-fig10", "paper-fig99"],
-     ["scenario: no shipped scenario or file named 'paper-fig99'"]),
-    (["reproduce", "--only", "fig99"], ["--only: unknown study 'fig99'"]),
-    (["reproduce", "--set", "controller.L=0"], ["controller.L: out of range, got 0"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (
+            ["run", "no-such-scenario"],
+            ["scenario: no shipped scenario or file named 'no-such-scenario' (allowed: paper-fig10, "],
+        ),
+        (["run", "paper-fig10", "--set", "duration"], ["--set: expected KEY=VALUE, got 'duration'"]),
+        (["run", "paper-fig10", "--set", "duration=abc"], ["duration: must be a number, got a string 'abc'"]),
+        (["run", "paper-fig10", "--set", "duration=-1"], ["duration: out of range, got -1 (allowed: (0, "]),
+        (
+            ["run", "paper-fig10", "--set", "controller.wobble=1"],
+            ["controller.wobble: unknown key (allowed: L, M_bar, "],
+        ),
+        (["compare", "paper-fig10"], ["compare: needs at least two runs"]),
+        (
+            ["compare", "paper-fig10", "paper-fig99"],
+            ["scenario: no shipped scenario or file named 'paper-fig99'"],
+        ),
+        (["reproduce", "--only", "fig99"], ["--only: unknown study 'fig99'"]),
+        (["reproduce", "--set", "controller.L=0"], ["controller.L: out of range, got 0"]),
+    ],
+)
 def test_user_errors_are_one_line_and_write_nothing(tmp_path, capsys, fake_sim, argv, words):
     out = tmp_path / "out"
     assert main(argv + ["--out", str(out)]) == 2
@@ -109,12 +143,39 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, fake_sim):
 
 def test_compare_run_folders_and_scenarios(tmp_path, capsys, fake_sim):
     for name in ("paper-fig10", "paper-fig10-calibrated"):
-        assert main(["run", name, "--out", str(tmp_path / name), "--set", "duration=2",
-                     "--no-plots", "--no-progress"]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    name,
+                    "--out",
+                    str(tmp_path / name),
+                    "--set",
+                    "duration=2",
+                    "--no-plots",
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
     capsys.readouterr()
     out = tmp_path / "cmp"
-    assert main(["compare", str(tmp_path / "paper-fig10"), str(tmp_path / "paper-fig10-calibrated"),
-                 "paper-fig11", "--set", "duration=2", "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                str(tmp_path / "paper-fig10"),
+                str(tmp_path / "paper-fig10-calibrated"),
+                "paper-fig11",
+                "--set",
+                "duration=2",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     header = table.splitlines()[0].split()
     assert header == ["metric", "paper-fig10", "paper-fig10-calibrated", "paper-fig11"]
@@ -143,8 +204,7 @@ def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatc
     for name in only:
         argv += ["--only", name]
     assert main(argv) == 1  # a study could not be started: reported, status 1
-    missing = ("scenario: no shipped scenario or file named 'paper-fig12' (allowed: "
-               "paper-fig10, ")
+    missing = "scenario: no shipped scenario or file named 'paper-fig12' (allowed: paper-fig10, "
     assert f"paper-fig12: not run: {missing}" in capsys.readouterr().err
     for name in ("paper-fig9-smc", "paper-fig11", "paper-fig11-calibrated"):
         assert (out / name / "timeseries.csv").is_file(), name
@@ -156,8 +216,7 @@ def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatc
     assert f"| `paper-fig11` | {ctrl['type']} | {ctrl['L']:.4g} |" in md
     fig11 = json.loads((out / "paper-fig11" / "metrics.json").read_text())
     at = fig11["diverged_at"]  # the synthetic literal Fig. 11 diverges at 0.6 T
-    assert fig11["diverged"] and at == pytest.approx(KNOWN["paper-fig11"]["diverge_frac"] * 6,
-                                                    abs=ctrl["L"])
+    assert fig11["diverged"] and at == pytest.approx(KNOWN["paper-fig11"]["diverge_frac"] * 6, abs=ctrl["L"])
     assert f"diverged at t={at:.4g} s" in md
     assert f"not run: {missing}" in md
     assert "### C1 (Fig. 9)" in md and "**Verdict:** reproduced." in md  # Fig. 9-like SMC

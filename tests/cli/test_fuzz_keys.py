@@ -4,7 +4,7 @@ The cases and the judge are in fuzz_cases.py.  Here they run through ``uvms.cli.
 in this process, derandomized, with runs of 0.02 s on the part combinations of the
 shipped scenarios (those the rest of the suite compiles); values outside a key's range
 may switch part types, since they must be refused before anything is compiled.  The
-long profile (test_fuzz_long.py, marker ``fuzz_long``) runs every generator in
+long profile (test_fuzz_long.py, marker ``slow``) runs every generator in
 subprocesses.
 """
 
@@ -14,16 +14,20 @@ import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
 pytestmark = pytest.mark.fuzz  # run last (tests/conftest.py)
+from fuzz_cases import fis_cases, judge, key_cases, runnable_rows, set_cases, sweep_cases  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 
-from fuzz_cases import fis_cases, judge, key_cases, runnable_rows, set_cases, sweep_cases  # noqa: E402
 from uvms.cli import main  # noqa: E402
 from uvms.scenarios.keys import key_table  # noqa: E402
 
 OUTCOMES: list[tuple[str, str]] = []
 FOUR_DOF = [r for r in key_table() if dict(r.when).get("plant.model") != "paper-8dof"]
-SETTINGS = dict(deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+SETTINGS = dict(
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 
 def _run(case, tmp_path_factory, capsys, kind):

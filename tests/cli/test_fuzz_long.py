@@ -1,20 +1,22 @@
 """The long fuzz profile (issue 10): every generator, each case in its own process.
 
-Not run by default (marker ``fuzz_long``).  Run it on 2 workers with::
+Not run by default (marker ``slow``).  Run it on 2 workers with::
 
-    python -m pytest -m fuzz_long -n 2 -p no:randomly tests/cli/test_fuzz_long.py
+    python -m pytest -m slow -n 2 -p no:randomly tests/cli/test_fuzz_long.py
 
 ``UVMS_FUZZ_CASES`` (default 2000) cases are split into ``SHARDS`` Hypothesis runs of
 different seeds, which pytest-xdist spreads over the workers.  Each case runs as
 ``python -m uvms ...`` with a 30 s timeout: a case that takes longer is a hang and
 fails.  Before its first case a worker runs every part combination the generators can
 reach once, and each command once, so that compiling (tens of seconds, once per
-checkout: Numba caches next to the sources) is not taken for a hang.  ``UVMS_FUZZ_LOG`` names a JSON-lines file that gets one line per
-case (what, outcome, seconds); the summary test prints the totals.
+cache folder) is not taken for a hang.  ``UVMS_FUZZ_LOG``
+names a JSON-lines file that gets one line per case (what, outcome, seconds); the summary
+test prints the totals.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import pathlib
@@ -25,11 +27,10 @@ import time
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
+from fuzz_cases import BASE8, BASES, FIS_FILES, ROOT, ROWS, SWEEP_SPECS, any_case, judge  # noqa: E402
 from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
 
-from fuzz_cases import BASE8, BASES, FIS_FILES, ROOT, ROWS, SWEEP_SPECS, any_case, judge  # noqa: E402
-
-pytestmark = pytest.mark.fuzz_long
+pytestmark = pytest.mark.slow
 
 CASES = int(os.environ.get("UVMS_FUZZ_CASES", "2000"))
 SHARDS = 8
@@ -48,10 +49,8 @@ def warm():
         w = dict(when)
         base = BASE8 if w.get("plant.model") == "paper-8dof" else BASES["paper-fig10-calibrated"]
         over = {k: v for k, v in when if k != "plant.model"}
-        try:
+        with contextlib.suppress(Exception):  # a condition that cannot run alone is no combination
             uvms.run(load(base, over))
-        except Exception:  # noqa: BLE001 - a condition that cannot run alone is no combination
-            pass
     # structural values derive and compile another model (about a minute for the 8-DOF)
     from uvms.model import MODELS
     from uvms.scenarios.keys import inside
@@ -62,14 +61,12 @@ def warm():
         if model and key in MODELS[model].structural:
             base = BASE8 if model == "paper-8dof" else BASES["paper-fig10-calibrated"]
             for value in inside(row.spec, 8 if model == "paper-8dof" else 4):
-                try:
+                with contextlib.suppress(Exception):  # refused with the other keys: nothing built
                     uvms.run(load(base, {row.key: value}))
-                except Exception:  # noqa: BLE001 - refused with the other keys: nothing built
-                    pass
     for integrator in ("adaptive",):
         uvms.run(load(BASES["paper-fig10-calibrated"], {"sim.integrator": integrator}))
-    # the other commands' compiled functions (Numba caches them next to the sources, so a
-    # fresh checkout compiles them on first use: tens of seconds that are no hang)
+    # the other commands' compiled functions (compiled on first use into an empty cache:
+    # tens of seconds that are no hang)
     from uvms.cli import main
 
     for name in sorted(FIS_FILES):
@@ -89,19 +86,31 @@ def _log(entry: dict) -> None:
 
 def _shard_test(shard: int):
     @seed(shard)
-    @settings(max_examples=max(1, CASES // SHARDS), deadline=None, database=None,
-              derandomize=False,
-              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                     HealthCheck.filter_too_much])
+    @settings(
+        max_examples=max(1, CASES // SHARDS),
+        deadline=None,
+        database=None,
+        derandomize=False,
+        suppress_health_check=[
+            HealthCheck.function_scoped_fixture,
+            HealthCheck.too_slow,
+            HealthCheck.filter_too_much,
+        ],
+    )
     @given(case=any_case())
     def run(tmp_path_factory, case):
         tmp = tmp_path_factory.mktemp("case")
         argv = case.resolved(tmp)
         start = time.perf_counter()
         try:
-            proc = subprocess.run([sys.executable, "-m", "uvms", *argv], cwd=tmp,
-                                  capture_output=True, text=True, timeout=TIMEOUT,
-                                  env={**os.environ, "PYTHONWARNINGS": "ignore"})
+            proc = subprocess.run(
+                [sys.executable, "-m", "uvms", *argv],
+                cwd=tmp,
+                capture_output=True,
+                text=True,
+                timeout=TIMEOUT,
+                env={**os.environ, "PYTHONWARNINGS": "ignore"},
+            )
         except subprocess.TimeoutExpired:
             _log({"what": case.what, "outcome": "hang", "s": TIMEOUT})
             raise AssertionError(f"hang (> {TIMEOUT:g} s): {case.what}") from None

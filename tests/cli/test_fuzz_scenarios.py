@@ -34,20 +34,42 @@ CODES: list[int] = []
 SHIPPED = ("paper-fig10-calibrated", "paper-fig11-calibrated", "paper-fig9-smc", "paper-tdc")
 BASES = {name: load(name, {"duration": 0.02}).to_dict() for name in SHIPPED}
 # Keys a mutation may add: real ones of other tables, and unknown ones.
-EXTRA_KEYS = (("controller", "wobble"), ("plant", "m_x"), ("sim", "substeps"),
-              ("noise", "q_std"), ("actuator", "time_constant"), ("reference", "omega"))
+EXTRA_KEYS = (
+    ("controller", "wobble"),
+    ("plant", "m_x"),
+    ("sim", "substeps"),
+    ("noise", "q_std"),
+    ("actuator", "time_constant"),
+    ("reference", "omega"),
+)
 
 NOT_NUMBERS = st.one_of(
-    st.text(max_size=12), st.just("10"), st.just("１０"), st.just("nan"), st.booleans(),
+    st.text(max_size=12),
+    st.just("10"),
+    st.just("１０"),
+    st.just("nan"),
+    st.booleans(),
     st.lists(st.integers(-3, 3), max_size=9),
-    st.dictionaries(st.sampled_from(["a", "type", "x"]), st.integers(0, 3), max_size=2))
+    st.dictionaries(st.sampled_from(["a", "type", "x"]), st.integers(0, 3), max_size=2),
+)
 HOSTILE = st.one_of(
-    st.text(max_size=12), st.just("10"), st.just("１０"), st.just("nan"), st.just("inf"),
-    st.booleans(), st.just(0), st.just(-1), st.just(0.0), st.just(-1e-300),
-    st.just(1e308), st.just(10**30), st.just(2**63), st.integers(-5, 5),
+    st.text(max_size=12),
+    st.just("10"),
+    st.just("１０"),
+    st.just("nan"),
+    st.just("inf"),
+    st.booleans(),
+    st.just(0),
+    st.just(-1),
+    st.just(0.0),
+    st.just(-1e-300),
+    st.just(1e308),
+    st.just(10**30),
+    st.just(2**63),
+    st.integers(-5, 5),
     st.floats(allow_nan=False, allow_infinity=False, width=64),
-    st.lists(st.integers(-3, 3), max_size=9), st.lists(st.lists(st.just(1.0), max_size=5),
-                                                      max_size=5),
+    st.lists(st.integers(-3, 3), max_size=9),
+    st.lists(st.lists(st.just(1.0), max_size=5), max_size=5),
     st.dictionaries(st.sampled_from(["a", "type", "x"]), st.integers(0, 3), max_size=2),
 )
 
@@ -99,8 +121,12 @@ def _check(tmp_path, capsys, argv):
     return code
 
 
-@settings(max_examples=120, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=120,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(case=mutated())
 def test_mutated_scenario_files(tmp_path_factory, capsys, case):
     data, key, value = case
@@ -115,16 +141,24 @@ def test_mutated_scenario_files(tmp_path_factory, capsys, case):
     _check(tmp, capsys, ["run", str(path)])
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(key=st.sampled_from(sorted({".".join(p) for b in BASES.values() for p in _leaves(b)}
-                                  - {"duration", "controller.L"})),
-       text=st.one_of(st.text(max_size=10), st.sampled_from(
-           ["[1, 2", "{a = 1}", "[[1], 2]", "1e999", "-0", "true", "''", "[]", "{}"])))
+@settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    key=st.sampled_from(
+        sorted({".".join(p) for b in BASES.values() for p in _leaves(b)} - {"duration", "controller.L"})
+    ),
+    text=st.one_of(
+        st.text(max_size=10),
+        st.sampled_from(["[1, 2", "{a = 1}", "[[1], 2]", "1e999", "-0", "true", "''", "[]", "{}"]),
+    ),
+)
 def test_garbage_set_values(tmp_path_factory, capsys, key, text):
     tmp = tmp_path_factory.mktemp("set")
-    _check(tmp, capsys, ["run", "paper-fig10-calibrated", "--set", "duration=0.02",
-                         "--set", f"{key}={text}"])
+    _check(tmp, capsys, ["run", "paper-fig10-calibrated", "--set", "duration=0.02", "--set", f"{key}={text}"])
 
 
 def test_the_fuzzing_saw_both_outcomes():

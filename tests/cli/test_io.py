@@ -15,12 +15,24 @@ from uvms.errors import ConfigError, FileFormatError
 def test_toml_writer_round_trips_through_tomllib():
     doc = {
         "name": 'quote " backslash \\ newline \n tab \t unicode θ',
-        "duration": 10.0, "tiny": 1e-300, "third": 1 / 3, "neg_zero": -0.0, "big": 1e300,
-        "seed": 7, "flag": True, "off": False, "nan": math.nan, "inf": -math.inf,
-        "plant": {"model": "paper-4dof", "m_l": 20.0,
-                  "schedule": {"m_l": "20 + 5*cos(t)"}},
-        "controller": {"M_bar": [0.7, 0.7, 0.1, 0.1], "gains": [[1, 2], [3, 4]],
-                       "np": np.float64(2.5), "npint": np.int64(3), "arr": np.array([1.5, 2.5])},
+        "duration": 10.0,
+        "tiny": 1e-300,
+        "third": 1 / 3,
+        "neg_zero": -0.0,
+        "big": 1e300,
+        "seed": 7,
+        "flag": True,
+        "off": False,
+        "nan": math.nan,
+        "inf": -math.inf,
+        "plant": {"model": "paper-4dof", "m_l": 20.0, "schedule": {"m_l": "20 + 5*cos(t)"}},
+        "controller": {
+            "M_bar": [0.7, 0.7, 0.1, 0.1],
+            "gains": [[1, 2], [3, 4]],
+            "np": np.float64(2.5),
+            "npint": np.int64(3),
+            "arr": np.array([1.5, 2.5]),
+        },
         "empty": {},
         "weird key": {"a.b": 1},
         "skipped": None,
@@ -47,9 +59,14 @@ def test_write_and_read_run_round_trip(tmp_path):
 
     header = (tmp_path / "run" / "timeseries.csv").read_text().splitlines()[0].split(",")
     names = ("x", "z", "pitch", "joint")
-    assert header == (["t"] + [f"q_{n}" for n in names] + [f"q_ref_{n}" for n in names]
-                      + [f"e_{n}" for n in names] + [f"tau_{n}" for n in names]
-                      + [f"kfuzz_{n}" for n in names])
+    assert header == (
+        ["t"]
+        + [f"q_{n}" for n in names]
+        + [f"q_ref_{n}" for n in names]
+        + [f"e_{n}" for n in names]
+        + [f"tau_{n}" for n in names]
+        + [f"kfuzz_{n}" for n in names]
+    )
     back = io.read_run(tmp_path / "run")
     assert back.names == names
     assert back.t.shape == res.t.shape == (301,)
@@ -107,8 +124,7 @@ def test_failed_write_keeps_previous_file_and_leaves_no_temporary(tmp_path, monk
     with pytest.raises(OSError, match="disk full"):
         io.write_run(make_result(name="second", duration=2.0), tmp_path)
     assert (tmp_path / "timeseries.csv").read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "scenario.toml",
-                                                           "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "scenario.toml", "timeseries.csv"]
 
 
 def test_written_files_have_ordinary_permissions(tmp_path):

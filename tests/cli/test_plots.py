@@ -20,7 +20,8 @@ def test_run_figures_follow_the_paper_panels(tmp_path):
     res = make_result(name="fig", duration=4.0)
     written = plots.plot_run(res, tmp_path, title="fig")
     assert sorted(p.name for p in written) == sorted(
-        f"{s}.{f}" for s in ("tracking", "errors", "tau", "kfuzz") for f in ("png", "svg"))
+        f"{s}.{f}" for s in ("tracking", "errors", "tau", "kfuzz") for f in ("png", "svg")
+    )
     for stem in ("tracking", "errors", "tau", "kfuzz"):
         _check_png_svg(tmp_path / stem)
     figs = plots.run_figures(res)
@@ -62,10 +63,17 @@ def test_figures_of_a_diverged_run_read_back_from_disk(tmp_path):
 
 
 def test_compare_overlays_every_run(tmp_path):
-    runs = [make_result(name="a", duration=2.0), make_result(name="b", duration=2.0, decay=3.0),
-            make_result("paper-tdc", name="c", duration=2.0)]
+    runs = [
+        make_result(name="a", duration=2.0),
+        make_result(name="b", duration=2.0, decay=3.0),
+        make_result("paper-tdc", name="c", duration=2.0),
+    ]
     written = plots.plot_compare(runs, ["a", "b", "c"], tmp_path)
-    assert {p.name for p in written} >= {"compare_tracking.png", "compare_tracking.svg",
-                                         "compare_errors.png", "compare_kfuzz.svg"}
+    assert {p.name for p in written} >= {
+        "compare_tracking.png",
+        "compare_tracking.svg",
+        "compare_errors.png",
+        "compare_kfuzz.svg",
+    }
     for stem in ("compare_tracking", "compare_errors", "compare_tau", "compare_kfuzz"):
         _check_png_svg(tmp_path / stem)

@@ -90,8 +90,13 @@ def test_metrics_table_and_summary_show_the_run_values():
     assert lines[0].split() == ["metric", "run-a", "run-b"]
     row = next(line for line in lines if line.startswith("rmse_after_transient_pitch"))
     values = [float(v) for v in row.split()[1:]]
-    assert values == pytest.approx([a.metrics["dofs"]["pitch"]["rmse_after_transient"],
-                                    b.metrics["dofs"]["pitch"]["rmse_after_transient"]], rel=1e-3)
+    assert values == pytest.approx(
+        [
+            a.metrics["dofs"]["pitch"]["rmse_after_transient"],
+            b.metrics["dofs"]["pitch"]["rmse_after_transient"],
+        ],
+        rel=1e-3,
+    )
     text = report.summary(a, "a")
     assert text.splitlines()[0] == f"a: ok — {a.message}" and "pitch" in text
 
@@ -100,10 +105,12 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     from uvms.analysis.plots import plot_run
     from uvms.model import paper_4dof
 
-    runs = {"paper-fig9-smc": make_result("paper-fig9-smc", smc_like=True),
-            "paper-fig10": make_result("paper-fig10", decay=0.5),
-            "paper-fig10-calibrated": make_result("paper-fig10-calibrated", decay=3.0),
-            "paper-fig11": make_result("paper-fig11", diverge_at=6.0)}
+    runs = {
+        "paper-fig9-smc": make_result("paper-fig9-smc", smc_like=True),
+        "paper-fig10": make_result("paper-fig10", decay=0.5),
+        "paper-fig10-calibrated": make_result("paper-fig10-calibrated", decay=3.0),
+        "paper-fig11": make_result("paper-fig11", diverge_at=6.0),
+    }
     figures = {}
     for name, r in runs.items():
         (tmp_path / name).mkdir()
@@ -128,8 +135,10 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
     # calibrated vs literal differences are derived from the scenarios
     assert lit["M_bar"] != cal["M_bar"]
     vec = "[{}]".format
-    assert (f"`controller.M_bar` {vec(', '.join(f'{x:.4g}' for x in lit['M_bar']))} → "
-            f"{vec(', '.join(f'{x:.4g}' for x in cal['M_bar']))}") in md
+    assert (
+        f"`controller.M_bar` {vec(', '.join(f'{x:.4g}' for x in lit['M_bar']))} → "
+        f"{vec(', '.join(f'{x:.4g}' for x in cal['M_bar']))}"
+    ) in md
     for cid in ("C1", "C2", "C3", "C4", "C5"):
         assert f"### {cid}" in md and f"<h3>{cid}" in page
     # every image is embedded; nothing external is loaded
@@ -163,13 +172,17 @@ def test_report_is_computed_from_the_runs_and_self_contained(tmp_path):
 def test_markdown_subset_to_html():
     from uvms.analysis.doc import markdown_to_html
 
-    text = ("# Title\n\nSome `code` and **bold**\ncontinued.\n\n| a | b |\n|---|---|\n| 1 | x \\| y |\n\n"
-            "```\nx < 1\n```\n\n* one\n  more\n* two\n")
+    text = (
+        "# Title\n\nSome `code` and **bold**\ncontinued.\n\n| a | b |\n|---|---|\n| 1 | x \\| y |\n\n"
+        "```\nx < 1\n```\n\n* one\n  more\n* two\n"
+    )
     page = markdown_to_html(text, shift=2)
     assert page.splitlines()[0] == "<h3>Title</h3>"
     assert "<p>Some <code>code</code> and <strong>bold</strong> continued.</p>" in page
-    assert ("<table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td>1</td>"
-            "<td>x | y</td></tr></tbody></table>") in page
+    assert (
+        "<table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td>1</td>"
+        "<td>x | y</td></tr></tbody></table>"
+    ) in page
     assert "<pre><code>x &lt; 1</code></pre>" in page
     assert "<ul><li>one more</li><li>two</li></ul>" in page
 

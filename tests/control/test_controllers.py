@@ -5,8 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms.control import (PID, REGISTRY, SMC, TDC, TDCTSMPID, ComputedTorque, FuzzyGainTuner,
-                          build_controller, build_tuner, tde_time_constant)
+from uvms.control import (
+    PID,
+    REGISTRY,
+    SMC,
+    TDC,
+    TDCTSMPID,
+    ComputedTorque,
+    FuzzyGainTuner,
+    build_controller,
+    build_tuner,
+    tde_time_constant,
+)
 from uvms.errors import ConfigError
 from uvms.fuzzy import paper_fis
 
@@ -15,11 +25,22 @@ def _call(ctrl, n, q, qd, qr, qdr, qddr, Mn=None, nn=None, gain=None, cs=None, k
     cp = ctrl.pack(n)
     cs = np.zeros(ctrl.state_size(n)) if cs is None else cs
     tau = np.zeros(n)
-    ctrl.functions()["controller_step"](cp, cs, k, k * ctrl.L, ctrl.L, np.asarray(q, float),
-                         np.asarray(qd, float), np.asarray(qr, float), np.asarray(qdr, float),
-                         np.asarray(qddr, float), np.zeros((n, n)) if Mn is None else Mn,
-                         np.zeros(n) if nn is None else nn,
-                         np.ones(n) if gain is None else gain, tau)
+    ctrl.functions()["controller_step"](
+        cp,
+        cs,
+        k,
+        k * ctrl.L,
+        ctrl.L,
+        np.asarray(q, float),
+        np.asarray(qd, float),
+        np.asarray(qr, float),
+        np.asarray(qdr, float),
+        np.asarray(qddr, float),
+        np.zeros((n, n)) if Mn is None else Mn,
+        np.zeros(n) if nn is None else nn,
+        np.ones(n) if gain is None else gain,
+        tau,
+    )
     return tau, cs
 
 
@@ -43,8 +64,19 @@ def test_proposed_law_with_zero_gains_is_conventional_tdc():
 
 def test_proposed_sliding_terms_eq31():
     """First sample: τ = M̄ u + N1 g sat(s/φ) + N2 g s, s = ė + λe + λ²/2 L e (no history)."""
-    c = TDCTSMPID.from_config({"L": 0.01, "M_bar": [2.0], "k_D": 3.0, "k_P": 4.0,
-                               "lambda1": 5.0, "phi": 0.1, "N1": 7.0, "N2": 11.0}, 1)
+    c = TDCTSMPID.from_config(
+        {
+            "L": 0.01,
+            "M_bar": [2.0],
+            "k_D": 3.0,
+            "k_P": 4.0,
+            "lambda1": 5.0,
+            "phi": 0.1,
+            "N1": 7.0,
+            "N2": 11.0,
+        },
+        1,
+    )
     e, ed, qddr = 0.2, -0.1, 0.5
     g = np.array([0.3])
     tau, _ = _call(c, 1, [0.0], [0.0], [e], [ed], [qddr], gain=g)
@@ -61,8 +93,9 @@ def test_smc_and_ctc_use_the_nominal_model():
     tau, _ = _call(smc, 2, q, qd, qr, qdr, qddr, Mn=Mn, nn=nn)
     e, ed = np.subtract(qr, q), np.subtract(qdr, qd)
     s = ed + 2 * e
-    np.testing.assert_allclose(tau, Mn @ (np.array(qddr) + 2 * ed) + nn
-                               + 5 * np.clip(s / 0.5, -1, 1), rtol=1e-14)
+    np.testing.assert_allclose(
+        tau, Mn @ (np.array(qddr) + 2 * ed) + nn + 5 * np.clip(s / 0.5, -1, 1), rtol=1e-14
+    )
     ctc = ComputedTorque.from_config({"k_D": 3.0, "k_P": 4.0}, 2)
     tau, _ = _call(ctc, 2, q, qd, qr, qdr, qddr, Mn=Mn, nn=nn)
     np.testing.assert_allclose(tau, Mn @ (np.array(qddr) + 3 * ed + 4 * e) + nn, rtol=1e-14)
@@ -75,8 +108,7 @@ def test_fuzzy_tuner_tunes_any_tunable_controller():
         ctrl = build_controller(cfg, 4)
         tuner = build_tuner(cfg, ctrl, 4)
         assert ctrl.type_name == kind and isinstance(tuner, FuzzyGainTuner)
-        assert tuner.kind == "tuner" and set(tuner.functions()) == {"tuner_features",
-                                                                    "tuner_kernel"}
+        assert tuner.kind == "tuner" and set(tuner.functions()) == {"tuner_features", "tuner_kernel"}
         # λ of the tuner's surface defaults to the controller's own λ where it has one
         lam = ctrl.surface_lambda or (5.0,) * 4
         assert tuner.lam == lam
@@ -100,8 +132,9 @@ def test_tuner_gain_scales_pid_and_follows_the_fis():
     pl = LinearPlant(n=1, m=1.0, c=1.0, k=1.0)
     ref = np.array([[1.0, 0, 0, 0, 0, 0]])
     base = PID(L=0.01, K_P=(30.0,), K_I=(1.0,), K_D=(5.0,))
-    tuner = FuzzyGainTuner.from_config({"s_scale": 2.0, "sdot_scale": 20.0,
-                                        "surface": "exact"}, 1, controller=base)
+    tuner = FuzzyGainTuner.from_config(
+        {"s_scale": 2.0, "sdot_scale": 20.0, "surface": "exact"}, 1, controller=base
+    )
     r0 = simulate(ClosedLoop(pl, base, reference=ref), 1.0)
     r1 = simulate(ClosedLoop(pl, base, reference=ref, tuner=tuner), 1.0)
     assert np.all(np.isnan(r0.k_fuzz)) and np.all(np.isfinite(r1.k_fuzz))
@@ -131,8 +164,9 @@ def test_surface_table_is_close_to_the_exact_fis():
     assert np.max(np.abs(exact - approx)) < 0.01
     # at the grid nodes the table is exact
     nodes = np.array([[-1.0, -1.0], [0.0, 0.0], [0.3, -0.5], [0.995, 0.5]])
-    np.testing.assert_allclose([tab.fn(tab.data, r) for r in nodes],
-                               fis.evaluate(nodes[:, 0], nodes[:, 1]), atol=1e-12)
+    np.testing.assert_allclose(
+        [tab.fn(tab.data, r) for r in nodes], fis.evaluate(nodes[:, 0], nodes[:, 1]), atol=1e-12
+    )
 
 
 def test_tde_time_constant_formula():
@@ -155,3 +189,24 @@ def test_parameter_validation_names_fields():
         PID.from_config({"L": 2.0}, 4)
     with pytest.raises(ConfigError, match=r"^controller.model"):
         SMC.from_config({"model": "cad"}, 4)
+
+
+def test_an_edited_fis_file_is_read_again(tmp_path):
+    """The tuner's FIS cache is keyed by the file's content, not its path."""
+    from importlib import resources
+
+    from uvms.control.tuner import resolve_fis
+
+    text = resources.files("uvms.fuzzy").joinpath("data/paper.fis").read_text(encoding="utf-8")
+    path = tmp_path / "mine.fis"
+    path.write_text(text)
+    first = resolve_fis(str(path))
+    assert resolve_fis(str(path)) is first  # unchanged: the cached system
+    assert first.evaluate(0.0, 0.0) == paper_fis().evaluate(0.0, 0.0)
+    # move the output range: the same path now names another system
+    edited = text.replace("Range=[0 1]", "Range=[0 2]", 1)
+    assert edited != text
+    path.write_text(edited)
+    second = resolve_fis(str(path))
+    assert second is not first
+    assert second.outputs[0].high == 2.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 
 from uvms.fuzzy import FIS, Rule, Term, Variable
@@ -34,24 +36,43 @@ def random_term(rng: np.random.Generator, name: str, lo: float, hi: float, kinds
     return Term(name, kind, tuple(float(v) for v in p))
 
 
-def random_fis(rng: np.random.Generator, kinds_in: tuple[str, ...], kinds_out: tuple[str, ...],
-               n_in: int = 2, n_terms: int = 3, n_rules: int = 6, **options) -> FIS:
+def random_fis(
+    rng: np.random.Generator,
+    kinds_in: tuple[str, ...],
+    kinds_out: tuple[str, ...],
+    n_in: int = 2,
+    n_terms: int = 3,
+    n_rules: int = 6,
+    **options,
+) -> FIS:
     """A random Mamdani system (random terms, connectives, negations and weights)."""
     inputs = []
     for i in range(n_in):
         lo = rng.uniform(-2, 0)
         hi = lo + rng.uniform(0.5, 3)
-        inputs.append(Variable(f"x{i}", lo, hi, tuple(random_term(rng, f"A{j}", lo, hi, kinds_in) for j in range(n_terms))))
+        inputs.append(
+            Variable(
+                f"x{i}", lo, hi, tuple(random_term(rng, f"A{j}", lo, hi, kinds_in) for j in range(n_terms))
+            )
+        )
     lo = rng.uniform(-1, 1)
     hi = lo + rng.uniform(0.5, 2)
-    out = Variable("y", lo, hi, tuple(random_term(rng, f"B{j}", lo, hi, kinds_out) for j in range(n_terms + 1)))
+    out = Variable(
+        "y", lo, hi, tuple(random_term(rng, f"B{j}", lo, hi, kinds_out) for j in range(n_terms + 1))
+    )
     rules = []
     for _ in range(n_rules):
         k = rng.integers(1, n_in + 1)
         vars_ = rng.choice(n_in, size=k, replace=False)
         ant = tuple((f"x{v}", f"A{rng.integers(n_terms)}", bool(rng.random() < 0.2)) for v in sorted(vars_))
-        rules.append(Rule(ant, (("y", f"B{rng.integers(n_terms + 1)}"),), "and" if rng.random() < 0.7 else "or",
-                          float(rng.choice([1.0, rng.uniform(0.3, 1.0)]))))
+        rules.append(
+            Rule(
+                ant,
+                (("y", f"B{rng.integers(n_terms + 1)}"),),
+                "and" if rng.random() < 0.7 else "or",
+                float(rng.choice([1.0, rng.uniform(0.3, 1.0)])),
+            )
+        )
     return FIS(inputs=tuple(inputs), outputs=(out,), rules=tuple(rules), **options)
 
 
@@ -80,10 +101,7 @@ def skfuzzy_twin(fis: FIS, universes: dict[str, np.ndarray]):
             lit = variables[name][term]
             if neg:
                 lit = ~lit
-            if expr is None:
-                expr = lit
-            else:
-                expr = (expr & lit) if r.connective == "and" else (expr | lit)
+            expr = lit if expr is None else expr & lit if r.connective == "and" else expr | lit
         cons = tuple(variables[n][t] % float(r.weight) for n, t in r.consequent)
         rules.append(ctrl.Rule(expr, cons if len(cons) > 1 else cons[0], and_func=and_func, or_func=or_func))
     return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
@@ -98,7 +116,7 @@ def sk_eval(sim, fis: FIS, x) -> float:
     from skfuzzy.control.controlsystem import EmptyMembershipError
     from skfuzzy.defuzzify.exceptions import EmptyMembershipError as DefuzzEmpty
 
-    for v, xv in zip(fis.inputs, x):
+    for v, xv in zip(fis.inputs, x, strict=True):
         sim.input[v.name] = float(xv)
     try:
         sim.compute()
@@ -180,7 +198,7 @@ def exact_oracle(fis: FIS, x: list[float]):
     out = fis.outputs[0]
     lo, hi = Q(out.low), Q(out.high)
     shapes = []
-    for r, w in zip(fis.rules, fire):
+    for r, w in zip(fis.rules, fire, strict=True):
         for name, tname in r.consequent:
             if name == out.name and w > 0:
                 shapes.append((next(t for t in out.terms if t.name == tname), w))
@@ -208,7 +226,7 @@ def exact_oracle(fis: FIS, x: list[float]):
                 pts.add((c2 - c1) / (m1 - m2))
     pts = sorted(p for p in pts if lo <= p <= hi)
     pieces = []
-    for a, b in zip(pts, pts[1:]):
+    for a, b in pairwise(pts):
         # one-sided values at the ends (vertical edges): evaluate just inside
         h = b - a
         f1 = F(a + h / 4)

@@ -80,24 +80,30 @@ def _fis_line(text, marker):
 
 @pytest.mark.parametrize(
     "value, problem",
-    [("", "UVMSNoFireValue: expected one number, got nothing"),
-     ("1 2", "UVMSNoFireValue: expected one number, got 2 numbers"),
-     ("inf", "UVMSNoFireValue: must be finite"),
-     ("nan", "UVMSNoFireValue: must be finite"),
-     ("x", "UVMSNoFireValue: not a list of numbers")],
+    [
+        ("", "UVMSNoFireValue: expected one number, got nothing"),
+        ("1 2", "UVMSNoFireValue: expected one number, got 2 numbers"),
+        ("inf", "UVMSNoFireValue: must be finite"),
+        ("nan", "UVMSNoFireValue: must be finite"),
+        ("x", "UVMSNoFireValue: not a list of numbers"),
+    ],
 )
 def test_fis_no_fire_value(tmp_path, capsys, texts, value, problem):
-    text = texts[0].replace("DefuzzMethod='centroid'\n", f"DefuzzMethod='centroid'\nUVMSNoFireValue={value}\n")
+    text = texts[0].replace(
+        "DefuzzMethod='centroid'\n", f"DefuzzMethod='centroid'\nUVMSNoFireValue={value}\n"
+    )
     line = _fis_line(text, "UVMSNoFireValue")
     _run_eval(tmp_path, capsys, "nf.fis", text, f"nf.fis:{line}: {problem}")
 
 
 @pytest.mark.parametrize(
     "value, problem",
-    [("", "default: expected one number, got nothing"),
-     ("0.5 0.7", "default: expected one number, got 2 numbers"),
-     ("-inf", "default: must be finite"),
-     ("abc", "default: not a list of numbers")],
+    [
+        ("", "default: expected one number, got nothing"),
+        ("0.5 0.7", "default: expected one number, got 2 numbers"),
+        ("-inf", "default: must be finite"),
+        ("abc", "default: not a list of numbers"),
+    ],
 )
 def test_fll_default(tmp_path, capsys, texts, value, problem):
     text = texts[1].replace("default: 0.5", f"default: {value}")
@@ -116,24 +122,28 @@ def test_fll_lock_previous_without_default_holds(tmp_path, texts):
     """FuzzyLite's default value is nan: ``lock-previous: true`` alone is the hold policy."""
     from uvms.fuzzy import load_fis
 
-    text = texts[1].replace("  default: 0.5\n", "").replace("lock-previous: false",
-                                                             "lock-previous: true")
+    text = texts[1].replace("  default: 0.5\n", "").replace("lock-previous: false", "lock-previous: true")
     assert "default:" not in text.split("OutputVariable")[1].split("RuleBlock")[0]
     assert load_fis(_write(tmp_path, "lock.fll", text)).no_fire == "hold"
 
 
 @pytest.mark.parametrize(
     "edit, problem",
-    [(("# uvms:", "no_fire_value="), "no_fire_value: expected one number, got nothing"),
-     (("# uvms:", "n_samples=" + "9" * 500), "n_samples: integer with 500 digits is out of range"),
-     (("# uvms:", "n_samples=1000001"), "n_samples: 1000001 samples (allowed: 2..1000000)"),
-     (("# uvms:", "mode=fast"), "uvms option mode='fast' (allowed: exact, matlab, skfuzzy)"),
-     (("Centroid 101", "Centroid 1000000000000"), "defuzzifier resolution: 1000000000000 samples (allowed: 2..1000000)"),
-     (("Centroid 101", "Centroid 1e3"), "defuzzifier resolution: expected an integer, got '1e3'"),
-     (("Centroid 101", "Centroid 101 7"), "defuzzifier: expected 'Name [resolution]'"),
-     (("lock-previous: false", "lock-previous: yes"), "lock-previous: got 'yes' (allowed: true, false)"),
-     (("range: 0 1", "range: 0 inf"), "k_fuzz.range: must be finite"),
-     (("term: S Triangle 0 0 0.5", "term: S Triangle 0 0 nan"), "term 'S'.params[2]: must be finite")],
+    [
+        (("# uvms:", "no_fire_value="), "no_fire_value: expected one number, got nothing"),
+        (("# uvms:", "n_samples=" + "9" * 500), "n_samples: integer with 500 digits is out of range"),
+        (("# uvms:", "n_samples=1000001"), "n_samples: 1000001 samples (allowed: 2..1000000)"),
+        (("# uvms:", "mode=fast"), "uvms option mode='fast' (allowed: exact, matlab, skfuzzy)"),
+        (
+            ("Centroid 101", "Centroid 1000000000000"),
+            "defuzzifier resolution: 1000000000000 samples (allowed: 2..1000000)",
+        ),
+        (("Centroid 101", "Centroid 1e3"), "defuzzifier resolution: expected an integer, got '1e3'"),
+        (("Centroid 101", "Centroid 101 7"), "defuzzifier: expected 'Name [resolution]'"),
+        (("lock-previous: false", "lock-previous: yes"), "lock-previous: got 'yes' (allowed: true, false)"),
+        (("range: 0 1", "range: 0 inf"), "k_fuzz.range: must be finite"),
+        (("term: S Triangle 0 0 0.5", "term: S Triangle 0 0 nan"), "term 'S'.params[2]: must be finite"),
+    ],
 )
 def test_fll_numeric_fields(tmp_path, capsys, texts, edit, problem):
     old, new = edit
@@ -152,23 +162,32 @@ HUGE = "9" * 400
 
 @pytest.mark.parametrize(
     "old, new, problem",
-    [("1 1, 3 (1) : 1", f"1 {HUGE}, 3 (1) : 1", "input 'sdot' has no MF 999"),
-     ("1 1, 3 (1) : 1", f"-{HUGE} 1, 3 (1) : 1", "input 's' has no MF -999"),
-     ("1 1, 3 (1) : 1", f"1 1, {HUGE} (1) : 1", "output 'k_fuzz' has no MF 999"),
-     ("1 1, 3 (1) : 1", "1 1e400, 3 (1) : 1", "expected 'in1 in2 ..., out1 ... (weight) : 1|2'"),
-     ("1 1, 3 (1) : 1", "1 1.5, 3 (1) : 1", "input 'sdot' has no MF 1.5"),
-     ("1 1, 3 (1) : 1", f"1 1, 3 (1) : {'9' * 5000}", "connective must be 1 (and) or 2 (or)"),
-     ("1 1, 3 (1) : 1", "1 1, 3 (1e400) : 1", "rule.weight: must be finite"),
-     ("MF1='NB'", f"MF{'1' * 5000}='NB'", "MF111111111111111111"),
-     ("[Input2]", f"[Input{'2' * 5000}]", "[Input222222222222222"),
-     ("NumInputs=2", f"NumInputs={'2' * 5000}", "NumInputs: integer with 5000 digits is out of range"),
-     ("NumMFs=5", "NumMFs=", "NumMFs: expected an integer, got ''"),
-     ("Range=[-1 1]", "Range=[]", "Range needs 2 numbers, got 0"),
-     ("Range=[-1 1]", "Range=[-1 nan]", "s.range: must be finite"),
-     ("[-1 -1 -0.6 -0.3]", "[-1 -1 -0.6 1e999]", "term 'NB'.params[3]: must be finite"),
-     ("DefuzzMethod='centroid'", "DefuzzMethod='centroid'\nUVMSSamples=1000000000000",
-      "UVMSSamples: 1000000000000 samples (allowed: 2..1000000)"),
-     ("DefuzzMethod='centroid'", "DefuzzMethod='centroid'\nUVMSSamples=", "UVMSSamples: expected an integer, got ''")],
+    [
+        ("1 1, 3 (1) : 1", f"1 {HUGE}, 3 (1) : 1", "input 'sdot' has no MF 999"),
+        ("1 1, 3 (1) : 1", f"-{HUGE} 1, 3 (1) : 1", "input 's' has no MF -999"),
+        ("1 1, 3 (1) : 1", f"1 1, {HUGE} (1) : 1", "output 'k_fuzz' has no MF 999"),
+        ("1 1, 3 (1) : 1", "1 1e400, 3 (1) : 1", "expected 'in1 in2 ..., out1 ... (weight) : 1|2'"),
+        ("1 1, 3 (1) : 1", "1 1.5, 3 (1) : 1", "input 'sdot' has no MF 1.5"),
+        ("1 1, 3 (1) : 1", f"1 1, 3 (1) : {'9' * 5000}", "connective must be 1 (and) or 2 (or)"),
+        ("1 1, 3 (1) : 1", "1 1, 3 (1e400) : 1", "rule.weight: must be finite"),
+        ("MF1='NB'", f"MF{'1' * 5000}='NB'", "MF111111111111111111"),
+        ("[Input2]", f"[Input{'2' * 5000}]", "[Input222222222222222"),
+        ("NumInputs=2", f"NumInputs={'2' * 5000}", "NumInputs: integer with 5000 digits is out of range"),
+        ("NumMFs=5", "NumMFs=", "NumMFs: expected an integer, got ''"),
+        ("Range=[-1 1]", "Range=[]", "Range needs 2 numbers, got 0"),
+        ("Range=[-1 1]", "Range=[-1 nan]", "s.range: must be finite"),
+        ("[-1 -1 -0.6 -0.3]", "[-1 -1 -0.6 1e999]", "term 'NB'.params[3]: must be finite"),
+        (
+            "DefuzzMethod='centroid'",
+            "DefuzzMethod='centroid'\nUVMSSamples=1000000000000",
+            "UVMSSamples: 1000000000000 samples (allowed: 2..1000000)",
+        ),
+        (
+            "DefuzzMethod='centroid'",
+            "DefuzzMethod='centroid'\nUVMSSamples=",
+            "UVMSSamples: expected an integer, got ''",
+        ),
+    ],
 )
 def test_fis_numeric_fields(tmp_path, capsys, texts, old, new, problem):
     assert old in texts[0]
@@ -181,9 +200,16 @@ def test_fis_numeric_fields(tmp_path, capsys, texts, old, new, problem):
 # ------------------------------------------------------------------ counts on the command line
 @pytest.mark.parametrize(
     "value, problem",
-    [("1e12", "'1e12' is out of range"), ("1000000000000", "'1000000000000' is out of range"),
-     ("1000001", "'1000001' is out of range"), ("1", "'1' is out of range"), ("abc", "not an integer: 'abc'"),
-     ("2.5", "not an integer: '2.5'"), ("nan", "not an integer: 'nan'"), ("9" * 400, "'999999999999999999999999999'... is too large")],
+    [
+        ("1e12", "'1e12' is out of range"),
+        ("1000000000000", "'1000000000000' is out of range"),
+        ("1000001", "'1000001' is out of range"),
+        ("1", "'1' is out of range"),
+        ("abc", "not an integer: 'abc'"),
+        ("2.5", "not an integer: '2.5'"),
+        ("nan", "not an integer: 'nan'"),
+        ("9" * 400, "'999999999999999999999999999'... is too large"),
+    ],
 )
 def test_eval_n_samples_bound(capsys, value, problem):
     assert main(["fuzzy", "eval", "paper", *EVAL, "--mode", "matlab", "--n-samples", value]) == 2
@@ -192,11 +218,20 @@ def test_eval_n_samples_bound(capsys, value, problem):
 
 def test_eval_n_samples_float_text_is_an_integer(capsys):
     assert main(["fuzzy", "eval", "paper", *EVAL, "--mode", "matlab", "--n-samples", "1e3"]) == 0
-    assert float(capsys.readouterr().out.split(" = ")[1]) == paper_fis(mode="matlab", n_samples=1000).evaluate(0.2, -0.1)
+    assert float(capsys.readouterr().out.split(" = ")[1]) == paper_fis(
+        mode="matlab", n_samples=1000
+    ).evaluate(0.2, -0.1)
 
 
-@pytest.mark.parametrize("value, problem", [("1e6", "'1e6' is out of range"), ("2002", "'2002' is out of range"),
-                                            ("x", "not an integer: 'x'"), ("-5", "'-5' is out of range")])
+@pytest.mark.parametrize(
+    "value, problem",
+    [
+        ("1e6", "'1e6' is out of range"),
+        ("2002", "'2002' is out of range"),
+        ("x", "not an integer: 'x'"),
+        ("-5", "'-5' is out of range"),
+    ],
+)
 def test_plot_resolution_bound(tmp_path, capsys, value, problem):
     out = tmp_path / "figs"
     assert main(["fuzzy", "plot", "paper", "--out", str(out), "--resolution", value]) == 2
@@ -262,14 +297,20 @@ def _scaled_text(text, c):
     k = fis.outputs[0]
     head, _, rest = text.partition("[Output1]")
     _, _, rules = rest.partition("[Rules]")
-    lines = ["[Output1]", f"Name='{k.name}'", f"Range=[{k.low * c!r} {k.high * c!r}]", f"NumMFs={len(k.terms)}"]
+    lines = [
+        "[Output1]",
+        f"Name='{k.name}'",
+        f"Range=[{k.low * c!r} {k.high * c!r}]",
+        f"NumMFs={len(k.terms)}",
+    ]
     for j, t in enumerate(k.terms, 1):
         lines.append(f"MF{j}='{t.name}':'trimf',[{' '.join(repr(p * c) for p in t.params)}]")
     return head + "\n".join(lines) + "\n\n[Rules]" + rules
 
 
-@pytest.mark.parametrize("c, problem", [(1e308, "too large"), (1e-300, "too narrow"), (1e151, "too large"),
-                                        (1e-151, "too narrow")])
+@pytest.mark.parametrize(
+    "c, problem", [(1e308, "too large"), (1e-300, "too narrow"), (1e151, "too large"), (1e-151, "too narrow")]
+)
 def test_scaled_output_range_refused(tmp_path, capsys, texts, c, problem):
     text = _scaled_text(texts[0], c)
     if c > 1:  # the terms' parameters are refused first (on their own lines)
@@ -305,6 +346,8 @@ def test_paper_fis_unchanged_on_a_grid():
     a, b = np.meshgrid(s, s)
     fis = paper_fis()
     z = fis.evaluate(a, b)
-    scalar = np.array([fis.evaluate(float(x), float(y)) for x, y in zip(a.ravel()[::37], b.ravel()[::37])])
+    scalar = np.array(
+        [fis.evaluate(float(x), float(y)) for x, y in zip(a.ravel()[::37], b.ravel()[::37], strict=True)]
+    )
     assert np.array_equal(z.ravel()[::37], scalar)
     assert z[30, 30] == fis.evaluate(0.0, 0.0)

@@ -64,7 +64,9 @@ def test_plot_paper_writes_png_and_svg(tmp_path):
     res = run("fuzzy", "plot", "paper", "--out", str(out), "--resolution", "21")
     assert res.returncode == 0, res.stderr
     names = sorted(p.name for p in out.iterdir())
-    expected = sorted(f"{stem}.{ext}" for stem in ("mf_s", "mf_sdot", "mf_k_fuzz", "surface") for ext in ("png", "svg"))
+    expected = sorted(
+        f"{stem}.{ext}" for stem in ("mf_s", "mf_sdot", "mf_k_fuzz", "surface") for ext in ("png", "svg")
+    )
     assert names == expected
     for p in out.glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 5000

@@ -95,6 +95,7 @@ def test_single_term_closed_form_equals_the_sorting_network():
 
 # --- whole generated systems --------------------------------------------------
 
+
 def _partition(rng, name: str, lo: float, hi: float, n: int, bump: bool, vertical: bool) -> Variable:
     """``n`` trapezoids/triangles forming a fuzzy partition of [lo, hi], with optional oddities.
 
@@ -149,8 +150,15 @@ def _system(seed: int, sparse: bool = False, **options) -> FIS:
     """A random eligible system; ``sparse``: a few AND rules, so that some inputs fire nothing."""
     rng = np.random.default_rng(seed)
     inputs = (_input(rng, "x0", -1.0, 1.0), _input(rng, "x1", rng.uniform(-3, 0), rng.uniform(0.5, 3)))
-    out = _partition(rng, "B", rng.uniform(-2, 0), rng.uniform(0.5, 2), 3 + seed % 3,
-                     bump=seed % 2 == 0, vertical=seed % 2 == 1)
+    out = _partition(
+        rng,
+        "B",
+        rng.uniform(-2, 0),
+        rng.uniform(0.5, 2),
+        3 + seed % 3,
+        bump=seed % 2 == 0,
+        vertical=seed % 2 == 1,
+    )
     rules = []
     if sparse:
         for r in range(3):
@@ -158,10 +166,19 @@ def _system(seed: int, sparse: bool = False, **options) -> FIS:
             ant = (("x0", "A2", False), ("x1", f"A{rng.integers(3)}", False))
             rules.append(Rule(ant, (("y", out.terms[r].name),), "and", 1.0))
     for r in range(0 if sparse else 8 + seed):
-        ant = tuple((v.name, f"A{rng.integers(3)}", bool(rng.random() < 0.15))
-                    for v in inputs if r < 2 or rng.random() < 0.8) or ((inputs[0].name, "A0", False),)
-        rules.append(Rule(ant, (("y", out.terms[r % len(out.terms)].name),), "and" if rng.random() < 0.7 else "or",
-                          1.0 if rng.random() < 0.7 else float(rng.uniform(0.3, 1.0))))
+        ant = tuple(
+            (v.name, f"A{rng.integers(3)}", bool(rng.random() < 0.15))
+            for v in inputs
+            if r < 2 or rng.random() < 0.8
+        ) or ((inputs[0].name, "A0", False),)
+        rules.append(
+            Rule(
+                ant,
+                (("y", out.terms[r % len(out.terms)].name),),
+                "and" if rng.random() < 0.7 else "or",
+                1.0 if rng.random() < 0.7 else float(rng.uniform(0.3, 1.0)),
+            )
+        )
     out = Variable("y", out.low, out.high, out.terms)
     return FIS(inputs=inputs, outputs=(out,), rules=tuple(rules), **options)
 
@@ -186,9 +203,12 @@ def _points(fis: FIS, rng, n: int = 3000) -> np.ndarray:
     return np.vstack([xs, grid])
 
 
-SYSTEMS = [(0, {"sparse": True}), (1, {"implication": "prod"}),
-           (2, {"no_fire": "hold", "no_fire_value": 0.1, "sparse": True}),
-           (3, {"no_fire": "raise", "and_method": "prod", "sparse": True})]
+SYSTEMS = [
+    (0, {"sparse": True}),
+    (1, {"implication": "prod"}),
+    (2, {"no_fire": "hold", "no_fire_value": 0.1, "sparse": True}),
+    (3, {"no_fire": "raise", "and_method": "prod", "sparse": True}),
+]
 
 
 def test_random_partitions_cover_every_kind_of_interval():
@@ -215,7 +235,7 @@ def test_generated_kernel_matches_the_general_exact_path(seed, opts):
     module.eval_batch(kern.data, xs, got)
     got = got[:, 0]
     fired = np.isfinite(ref)
-    assert 0 < fired.sum() and (fired.sum() < fired.size or not opts.get("sparse"))
+    assert fired.sum() > 0 and (fired.sum() < fired.size or not opts.get("sparse"))
     if fis.no_fire == "hold":
         # a sequence of calls: where nothing fires, both hold their previous value
         fis.reset()
@@ -267,5 +287,7 @@ def test_generated_default_policy_returns_the_no_fire_value():
     dead = xs[np.isnan(ref[:, 0])]
     assert dead.shape[0] > 0
     assert kern.fn(kern.data, dead[0]) == 0.375
-    out = fis.evaluate(np.repeat(dead[:1, 0], GENERATED_BATCH_MIN), np.repeat(dead[:1, 1], GENERATED_BATCH_MIN))
+    out = fis.evaluate(
+        np.repeat(dead[:1, 0], GENERATED_BATCH_MIN), np.repeat(dead[:1, 1], GENERATED_BATCH_MIN)
+    )
     assert np.all(out == 0.375)

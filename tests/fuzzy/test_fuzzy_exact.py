@@ -3,31 +3,43 @@
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
+from fuzzy_helpers import (
+    exact_bisector,
+    exact_centroid,
+    exact_maxima,
+    exact_oracle,
+    random_fis,
+    rule_strengths,
+)
 from scipy import integrate
 from scipy.stats import norm
 
-from fuzzy_helpers import (exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis,
-                           rule_strengths)
 from uvms.fuzzy import FIS, Rule, Term, Variable, paper_fis
 
 # an input whose term "ramp" has membership equal to x on [0, 1]
-RAMP_IN = Variable("x", 0.0, 1.0, (Term("ramp", "triangle", (0.0, 1.0, 2.0)), Term("all", "trapezoid", (-1, -1, 2, 2))))
+RAMP_IN = Variable(
+    "x", 0.0, 1.0, (Term("ramp", "triangle", (0.0, 1.0, 2.0)), Term("all", "trapezoid", (-1, -1, 2, 2)))
+)
 
 
 def one_rule(out_terms, fired, lo=0.0, hi=1.0, **opts) -> FIS:
     """Output terms ``out_terms``; rule i fires ``out_terms[i]`` with the ramp (level = x * weight)."""
     out = Variable("y", lo, hi, tuple(out_terms))
-    rules = tuple(Rule((("x", "ramp", False),), (("y", t.name),), weight=w) for t, w in zip(out_terms, fired))
+    rules = tuple(
+        Rule((("x", "ramp", False),), (("y", t.name),), weight=w)
+        for t, w in zip(out_terms, fired, strict=True)
+    )
     return FIS(inputs=(RAMP_IN,), outputs=(out,), rules=rules, **opts)
 
 
 def polygon_centroid(pts) -> float:
     """x-centroid of a simple polygon (shoelace), vertices in order."""
     a = cx = 0.0
-    for (x0, y0), (x1, y1) in zip(pts, pts[1:] + pts[:1]):
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:] + pts[:1], strict=True):
         cr = x0 * y1 - x1 * y0
         a += cr
         cx += (x0 + x1) * cr
@@ -61,7 +73,7 @@ def test_two_disjoint_clipped_sets():
     p2 = [(0.5, 0.0), (0.5 + w2 * 0.3, w2), (1.0 - w2 * 0.2, w2), (1.0, 0.0)]
 
     def area(p):
-        return 0.5 * abs(sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(p, p[1:] + p[:1])))
+        return 0.5 * abs(sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(p, p[1:] + p[:1], strict=True)))
 
     a1, a2 = area(p1), area(p2)
     expect = (a1 * polygon_centroid(p1) + a2 * polygon_centroid(p2)) / (a1 + a2)
@@ -88,12 +100,12 @@ def test_table2_at_term_peaks():
     d_peak = {"N": -1.0, "Z": 0.0, "P": 1.0}
     centroid = {"S": 1 / 6, "M": 0.5, "B": 5 / 6}
     table = {  # Table 2 of the paper, typed from the paper, rows sdot, columns s
-        "N": "B B M S B".split(),
-        "Z": "B M S M B".split(),
-        "P": "B S M B B".split(),
+        "N": ["B", "B", "M", "S", "B"],
+        "Z": ["B", "M", "S", "M", "B"],
+        "P": ["B", "S", "M", "B", "B"],
     }
     for d, row in table.items():
-        for s, out in zip(s_peak, row):
+        for s, out in zip(s_peak, row, strict=True):
             assert abs(fis.evaluate(s_peak[s], d_peak[d]) - centroid[out]) <= 1e-12, (s, d)
 
 
@@ -141,9 +153,15 @@ def test_truncated_gaussian_centroid():
 def test_curved_terms_against_scipy_quad(seed):
     rng = np.random.default_rng(100 + seed)
     kinds = ("gaussian", "gaussian2", "bell", "sigmoid", "triangle")
-    fis = random_fis(rng, ("triangle", "trapezoid"), kinds, n_rules=6, no_fire="raise",
-                     **({"implication": "prod"} if seed % 3 == 1 else {}),
-                     **({"aggregation": "probor"} if seed % 3 == 2 else {}))
+    fis = random_fis(
+        rng,
+        ("triangle", "trapezoid"),
+        kinds,
+        n_rules=6,
+        no_fire="raise",
+        **({"implication": "prod"} if seed % 3 == 1 else {}),
+        **({"aggregation": "probor"} if seed % 3 == 2 else {}),
+    )
     out = fis.outputs[0]
     checked = 0
     for _ in range(5):
@@ -152,9 +170,9 @@ def test_curved_terms_against_scipy_quad(seed):
         if max(fire) == 0:
             continue
 
-        def F(y):
+        def F(y, fire=fire):
             f = 0.0
-            for r, w in zip(fis.rules, fire):
+            for r, w in zip(fis.rules, fire, strict=True):
                 t = next(t for t in out.terms if t.name == r.consequent[0][1])
                 m = float(t(np.array([y]))[0])
                 g = min(w, m) if fis.implication == "min" else w * m
@@ -162,9 +180,13 @@ def test_curved_terms_against_scipy_quad(seed):
             return f
 
         pts = np.linspace(out.low, out.high, 41)
-        area = sum(integrate.quad(F, a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0] for a, b in zip(pts, pts[1:]))
-        mom = sum(integrate.quad(lambda y: y * F(y), a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
-                  for a, b in zip(pts, pts[1:]))
+        area = sum(
+            integrate.quad(F, a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0] for a, b in pairwise(pts)
+        )
+        mom = sum(
+            integrate.quad(lambda y: y * F(y), a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+            for a, b in pairwise(pts)
+        )
         if area < 1e-6:
             continue
         assert abs(fis.evaluate(*x) - mom / area) <= 1e-10
@@ -190,8 +212,11 @@ def test_centre_average_eq32():
 
 def test_singleton_outputs_weighted_average():
     out = Variable("y", 0.0, 10.0, (Term("a", "singleton", (2.0,)), Term("b", "singleton", (7.0,))))
-    fis = FIS((RAMP_IN,), (out,), (Rule((("x", "ramp", False),), (("y", "a"),)),
-                                    Rule((("x", "ramp", True),), (("y", "b"),))))
+    fis = FIS(
+        (RAMP_IN,),
+        (out,),
+        (Rule((("x", "ramp", False),), (("y", "a"),)), Rule((("x", "ramp", True),), (("y", "b"),))),
+    )
     x = 0.3  # rule a fires 0.3, rule b (not ramp) fires 0.7
     assert abs(fis.evaluate(x) - (0.3 * 2 + 0.7 * 7) / 1.0) <= 1e-12
     assert fis.replace(defuzzifier="mom").evaluate(x) == 7.0
@@ -205,7 +230,7 @@ def test_matlab_mode_formula():
     for s, d in rng.uniform(-1, 1, (10, 2)):
         w = _fire(fis, [s, d])
         agg = np.zeros_like(y)
-        for r, wr in zip(fis.rules, w):
+        for r, wr in zip(fis.rules, w, strict=True):
             t = next(t for t in fis.outputs[0].terms if t.name == r.consequent[0][1])
             agg = np.maximum(agg, np.minimum(wr, t(y)))
         assert abs(fis.evaluate(s, d) - (agg @ y) / agg.sum()) <= 1e-12

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from fuzzy_helpers import exact_centroid, exact_oracle, random_fis
+
 from uvms.fuzzy import _kernel as K
 from uvms.fuzzy import paper_fis
 from uvms.fuzzy.compiled import CompiledFIS, build_data
@@ -28,11 +28,13 @@ def _uses_fast_lane(kern: CompiledFIS) -> list[int]:
     """Per output: 1 if it takes the fast lane (flags at fast_i[fast_i[FI_FLAGS]:])."""
     fi = kern.views().fast_i
     n_out = len(kern.views().out_lo)
-    return [int(v) for v in fi[fi[2]: fi[2] + n_out]]
+    return [int(v) for v in fi[fi[2] : fi[2] + n_out]]
 
 
-@pytest.mark.parametrize("opts", [{}, {"implication": "prod"}, {"and_method": "prod"},
-                                  {"and_method": "prod", "implication": "prod"}])
+@pytest.mark.parametrize(
+    "opts",
+    [{}, {"implication": "prod"}, {"and_method": "prod"}, {"and_method": "prod", "implication": "prod"}],
+)
 def test_paper_fast_lane_matches_general_path(opts):
     fis = paper_fis(**opts)
     kern = fis.compile()
@@ -75,8 +77,12 @@ def test_random_piecewise_linear_fast_lane_matches_general_and_oracle(seed):
 
 
 def test_fast_lane_only_where_it_applies():
-    for opts in ({"defuzzifier": "bisector"}, {"mode": "matlab"}, {"aggregation": "probor"},
-                 {"mode": "skfuzzy"}):
+    for opts in (
+        {"defuzzifier": "bisector"},
+        {"mode": "matlab"},
+        {"aggregation": "probor"},
+        {"mode": "skfuzzy"},
+    ):
         assert _uses_fast_lane(paper_fis(**opts).compile())[0] == 0, opts
     rng = np.random.default_rng(3)
     curved = random_fis(rng, LINEAR, ("gaussian",), n_rules=4)
@@ -86,7 +92,8 @@ def test_fast_lane_only_where_it_applies():
 
 def test_hold_policy_in_fast_batch_is_the_sequence_of_scalar_calls():
     fis = paper_fis(no_fire="hold", no_fire_value=0.25).replace(
-        rules=paper_fis().rules[:3])  # sparse rule base: many points fire nothing
+        rules=paper_fis().rules[:3]
+    )  # sparse rule base: many points fire nothing
     kern = fis.compile()
     assert _uses_fast_lane(kern)[0] == 1
     rng = np.random.default_rng(5)

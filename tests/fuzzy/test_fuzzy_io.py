@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from fuzzy_helpers import random_fis
+
 from uvms.errors import ConfigError, FileFormatError
 from uvms.fuzzy import FIS, Rule, Term, Variable, load_fis, paper_fis, save_fis
 from uvms.fuzzy.io import parse_fis, parse_fll, to_fis_text, to_fll_text
@@ -28,10 +28,16 @@ def test_shipped_paper_files_are_the_paper_fis():
 @pytest.mark.parametrize("ext", ["fis", "fll"])
 def test_round_trip_lossless(tmp_path, seed, ext):
     rng = np.random.default_rng(seed)
-    opts = [{}, {"and_method": "prod", "or_method": "probor"}, {"implication": "prod", "aggregation": "probor"},
-            {"defuzzifier": "bisector", "mode": "matlab", "n_samples": 57},
-            {"no_fire": "hold", "no_fire_value": 0.123456789012345}, {"no_fire": "raise"},
-            {"defuzzifier": "centre_average"}, {"defuzzifier": "lom", "mode": "skfuzzy"}][seed]
+    opts = [
+        {},
+        {"and_method": "prod", "or_method": "probor"},
+        {"implication": "prod", "aggregation": "probor"},
+        {"defuzzifier": "bisector", "mode": "matlab", "n_samples": 57},
+        {"no_fire": "hold", "no_fire_value": 0.123456789012345},
+        {"no_fire": "raise"},
+        {"defuzzifier": "centre_average"},
+        {"defuzzifier": "lom", "mode": "skfuzzy"},
+    ][seed]
     fis = random_fis(rng, ALL, ALL, n_in=3, n_rules=9, **opts).replace(name=f"sys{seed}")
     path = save_fis(fis, tmp_path / f"x.{ext}")
     back = load_fis(path)
@@ -45,7 +51,11 @@ def test_round_trip_lossless(tmp_path, seed, ext):
 def test_singleton_round_trip(tmp_path):
     x = Variable("x", 0, 1, (Term("lo", "triangle", (0, 0, 1)), Term("hi", "triangle", (0, 1, 1))))
     y = Variable("y", 0, 10, (Term("a", "singleton", (2.5,)), Term("b", "singleton", (7.25,))))
-    fis = FIS((x,), (y,), (Rule((("x", "lo", False),), (("y", "a"),)), Rule((("x", "hi", True),), (("y", "b"),), "and", 0.5)))
+    fis = FIS(
+        (x,),
+        (y,),
+        (Rule((("x", "lo", False),), (("y", "a"),)), Rule((("x", "hi", True),), (("y", "b"),), "and", 0.5)),
+    )
     for ext in ("fis", "fll"):
         assert load_fis(save_fis(fis, tmp_path / f"s.{ext}")) == fis
 
@@ -72,10 +82,25 @@ def _line_of(text: str, needle: str) -> int:
 @pytest.mark.parametrize(
     "old, new, message, at",
     [
-        ("MF2='NS':'trimf',[-0.6 -0.3 0]", "MF2='NS':'trinf',[-0.6 -0.3 0]", "unknown membership function type 'trinf'", "trinf"),
-        ("MF2='NS':'trimf',[-0.6 -0.3 0]", "MF2='NS':'trimf',[-0.6 -0.3]", "trimf needs 3 parameters", "MF2='NS'"),
+        (
+            "MF2='NS':'trimf',[-0.6 -0.3 0]",
+            "MF2='NS':'trinf',[-0.6 -0.3 0]",
+            "unknown membership function type 'trinf'",
+            "trinf",
+        ),
+        (
+            "MF2='NS':'trimf',[-0.6 -0.3 0]",
+            "MF2='NS':'trimf',[-0.6 -0.3]",
+            "trimf needs 3 parameters",
+            "MF2='NS'",
+        ),
         ("MF2='NS':'trimf',[-0.6 -0.3 0]", "MF2='NS':'trimf',[0.6 -0.3 0]", "a <= b <= c", "MF2='NS'"),
-        ("MF2='NS':'trimf',[-0.6 -0.3 0]", "MF2='NS':'trimf',[-0.6 x 0]", "not a list of numbers", "MF2='NS'"),
+        (
+            "MF2='NS':'trimf',[-0.6 -0.3 0]",
+            "MF2='NS':'trimf',[-0.6 x 0]",
+            "not a list of numbers",
+            "MF2='NS'",
+        ),
         ("Range=[-1 1]\nNumMFs=5", "Range=[1 1]\nNumMFs=5", "empty range", "Range=[1 1]"),
         ("2 2, 2 (1) : 1", "2 7, 2 (1) : 1", "input 'sdot' has no MF 7", "2 7, 2"),
         ("2 2, 2 (1) : 1", "2 2, 4 (1) : 1", "output 'k_fuzz' has no MF 4", "2 2, 4"),
@@ -117,21 +142,47 @@ def test_fis_structure_errors():
     [
         ("term: NS Triangle -0.6 -0.3 0", "term: NS Triangel -0.6 -0.3 0", "unknown term type 'Triangel'"),
         ("term: NS Triangle -0.6 -0.3 0", "term: NS Triangle -0.6 -0.3", "triangle needs 3 parameters"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is NX and sdot is Z then k_fuzz is M",
-         "input 's' has no term 'NX'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if q is NS and sdot is Z then k_fuzz is M",
-         "unknown input variable 'q'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is NS and sdot is Z then k is M",
-         "unknown output variable 'k'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is NS and sdot is Z then k_fuzz is Q",
-         "output 'k_fuzz' has no term 'Q'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is NS or sdot is Z and s is PB then k_fuzz is M",
-         "mixing 'and' and 'or'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is very NS then k_fuzz is M", "hedges"),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is NX and sdot is Z then k_fuzz is M",
+            "input 's' has no term 'NX'",
+        ),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if q is NS and sdot is Z then k_fuzz is M",
+            "unknown input variable 'q'",
+        ),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is NS and sdot is Z then k is M",
+            "unknown output variable 'k'",
+        ),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is NS and sdot is Z then k_fuzz is Q",
+            "output 'k_fuzz' has no term 'Q'",
+        ),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is NS or sdot is Z and s is PB then k_fuzz is M",
+            "mixing 'and' and 'or'",
+        ),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is very NS then k_fuzz is M",
+            "hedges",
+        ),
         ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: s is NS", "expected 'if ... then ...'"),
-        ("rule: if s is NS and sdot is Z then k_fuzz is M", "rule: if s is NS then k_fuzz is M with heavy",
-         "weight 'heavy'"),
-        ("  range: -1 1\n  lock-range: false\n  term: N ", "  range: 1 -1\n  lock-range: false\n  term: N ", "empty range"),
+        (
+            "rule: if s is NS and sdot is Z then k_fuzz is M",
+            "rule: if s is NS then k_fuzz is M with heavy",
+            "weight 'heavy'",
+        ),
+        (
+            "  range: -1 1\n  lock-range: false\n  term: N ",
+            "  range: 1 -1\n  lock-range: false\n  term: N ",
+            "empty range",
+        ),
         ("  aggregation: Maximum", "  aggregation: Maxx", "unsupported aggregation"),
         ("  conjunction: Minimum", "  colour: Minimum", "unknown key 'colour'"),
         ("  defuzzifier: Centroid 101", "  defuzzifier Centroid", "expected 'key: value'"),

@@ -4,14 +4,23 @@ the compiled kernel is callable from user Numba code and allocates nothing."""
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numba
 import numpy as np
 import pytest
+from fuzzy_helpers import (
+    exact_bisector,
+    exact_centroid,
+    exact_maxima,
+    exact_oracle,
+    random_fis,
+    rule_strengths,
+    sk_eval,
+    skfuzzy_twin,
+)
 from scipy import integrate, optimize
 
-from fuzzy_helpers import (exact_bisector, exact_centroid, exact_maxima, exact_oracle, random_fis,
-                           rule_strengths, sk_eval, skfuzzy_twin)
 from uvms.errors import ConfigError
 from uvms.fuzzy import FIS, NoFireError, Rule, Term, Variable, paper_fis
 
@@ -88,8 +97,12 @@ def _firing(fis: FIS, x) -> list[float]:
 def _aggregated(fis: FIS, x):
     """(F, shapes): the aggregated output set y -> F(y) and its (term, level) pairs."""
     out = fis.outputs[0]
-    shapes = [(out.terms[out.term_index(t)], w) for r, w in zip(fis.rules, _firing(fis, x))
-              for name, t in r.consequent if name == out.name and w > 0]
+    shapes = [
+        (out.terms[out.term_index(t)], w)
+        for r, w in zip(fis.rules, _firing(fis, x), strict=True)
+        for name, t in r.consequent
+        if name == out.name and w > 0
+    ]
 
     def F(y: float) -> float:
         f = 0.0
@@ -163,7 +176,7 @@ def _oracle_centroid(fis: FIS, x, n_grid: int = 16) -> float:
     F, shapes = _aggregated(fis, x)
     pts = sorted(set(np.linspace(lo, hi, n_grid + 1).tolist() + _kinks(fis, shapes, lo, hi)))
     area = moment = 0.0
-    for a, b in zip(pts, pts[1:]):
+    for a, b in pairwise(pts):
         area += integrate.quad(F, a, b, epsabs=1e-15, epsrel=1e-13, limit=200)[0]
         moment += integrate.quad(lambda y: y * F(y), a, b, epsabs=1e-15, epsrel=1e-13, limit=200)[0]
     if area == 0.0:  # nothing fired: the default no-fire value, the middle of the range
@@ -372,8 +385,10 @@ def test_two_outputs_match_single_output_systems():
     base = paper_fis()
     k = base.outputs[0]
     flipped = Variable("g", 0.0, 1.0, tuple(Term(t.name, t.kind, t.params) for t in k.terms))
-    rules = tuple(Rule(r.antecedent, r.consequent + (("g", {"S": "B", "M": "M", "B": "S"}[r.consequent[0][1]]),))
-                  for r in base.rules)
+    rules = tuple(
+        Rule(r.antecedent, r.consequent + (("g", {"S": "B", "M": "M", "B": "S"}[r.consequent[0][1]]),))
+        for r in base.rules
+    )
     two = FIS(base.inputs, (k, flipped), rules)
     only_g = FIS(base.inputs, (flipped,), tuple(Rule(r.antecedent, (r.consequent[1],)) for r in rules))
     s = np.linspace(-1, 1, 11)

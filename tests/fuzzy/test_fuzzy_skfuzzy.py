@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("skfuzzy")
 
 from fuzzy_helpers import SkEmpty, random_fis, sk_eval, skfuzzy_twin  # noqa: E402
+
 from uvms.fuzzy import NoFireError, paper_fis  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -45,7 +46,9 @@ def test_skfuzzy_mode_matches_skfuzzy(seed, defuzz):
         ops["or_method"] = "probor"
     if seed % 5 == 3:
         ops["aggregation"] = "probor"
-    base = random_fis(rng, kinds, kinds, n_in=2 + seed % 2, n_rules=7, defuzzifier=defuzz, no_fire="raise", **ops)
+    base = random_fis(
+        rng, kinds, kinds, n_in=2 + seed % 2, n_rules=7, defuzzifier=defuzz, no_fire="raise", **ops
+    )
     universes = _universes(rng, base)
     ours = base.replace(mode="skfuzzy", universes=universes)
     sim = skfuzzy_twin(base, universes)
@@ -92,7 +95,11 @@ def test_exact_centroid_matches_fine_skfuzzy(seed):
 
 def test_paper_fis_matches_skfuzzy_fine():
     fis = paper_fis()
-    universes = {"s": np.linspace(-1, 1, 2001), "sdot": np.linspace(-1, 1, 2001), "k_fuzz": np.linspace(0, 1, 100_001)}
+    universes = {
+        "s": np.linspace(-1, 1, 2001),
+        "sdot": np.linspace(-1, 1, 2001),
+        "k_fuzz": np.linspace(0, 1, 100_001),
+    }
     sim = skfuzzy_twin(fis, universes)
     rng = np.random.default_rng(5)
     xs = rng.uniform(-1, 1, (30, 2))

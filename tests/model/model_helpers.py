@@ -68,8 +68,9 @@ def dM_fd(M_of_q, q, eps=1e-3):
     for k in range(q.size):
         e = np.zeros(q.size)
         e[k] = eps
-        out.append((-M_of_q(q + 2 * e) + 8 * M_of_q(q + e) - 8 * M_of_q(q - e) + M_of_q(q - 2 * e))
-                   / (12 * eps))
+        out.append(
+            (-M_of_q(q + 2 * e) + 8 * M_of_q(q + e) - 8 * M_of_q(q - e) + M_of_q(q - 2 * e)) / (12 * eps)
+        )
     return np.array(out)
 
 
@@ -100,13 +101,15 @@ def simulate(model, q0, qd0, t_end, tau=None, rtol=1e-11, atol=1e-11, n_out=201)
         return np.concatenate([qd, acc])
 
     t_eval = np.linspace(0.0, t_end, n_out)
-    sol = solve_ivp(rhs, (0.0, t_end), np.concatenate([q0, qd0]), method="DOP853",
-                    rtol=rtol, atol=atol, t_eval=t_eval)
+    sol = solve_ivp(
+        rhs, (0.0, t_end), np.concatenate([q0, qd0]), method="DOP853", rtol=rtol, atol=atol, t_eval=t_eval
+    )
     assert sol.success, sol.message
     return sol.t, sol.y[:n].T, sol.y[n:].T
 
 
 def energy(model, q, qd):
     """Total energy T + u along a trajectory."""
-    return np.array([model.kinetic_energy(a, b) + model.potential_energy(a)
-                     for a, b in zip(q, qd)])
+    return np.array(
+        [model.kinetic_energy(a, b) + model.potential_energy(a) for a, b in zip(q, qd, strict=True)]
+    )

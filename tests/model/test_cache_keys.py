@@ -49,8 +49,9 @@ def _forget():
 def _edited(monkeypatch, filename):
     """Pretend ``filename`` was edited: its digest changes."""
     real = uc.file_digest
-    monkeypatch.setattr(uc, "file_digest",
-                        lambda p: real(p) + ("-edited" if os.path.basename(p) == filename else ""))
+    monkeypatch.setattr(
+        uc, "file_digest", lambda p: real(p) + ("-edited" if os.path.basename(p) == filename else "")
+    )
 
 
 def test_key_covers_the_code_of_each_derivation(monkeypatch):
@@ -84,16 +85,21 @@ def test_edited_derivation_gives_new_kernels(fresh, monkeypatch):
     np.testing.assert_array_equal(edited.mass_matrix(Q), first.mass_matrix(Q))
     folder = next(fresh.glob("v*/models"))
     assert {p.name for p in folder.glob("*.py")} == {
-        f"uvms_model_{first.key}.py", f"uvms_model_{edited.key}.py"}
+        f"uvms_model_{first.key}.py",
+        f"uvms_model_{edited.key}.py",
+    }
 
 
-@pytest.mark.parametrize("content", [
-    b"",
-    b"\x80\x04garbage",
-    b"cno_such_sympy_module\nSymbol\n(tR.",  # a module of another SymPy version
-    b"csympy.core.symbol\nNoSuchClass\n(tR.",  # a class it no longer has
-    pickle.dumps({"not": "a SymbolicModel"}),
-])
+@pytest.mark.parametrize(
+    "content",
+    [
+        b"",
+        b"\x80\x04garbage",
+        b"cno_such_sympy_module\nSymbol\n(tR.",  # a module of another SymPy version
+        b"csympy.core.symbol\nNoSuchClass\n(tR.",  # a class it no longer has
+        pickle.dumps({"not": "a SymbolicModel"}),
+    ],
+)
 def test_unreadable_symbolic_pickle_is_derived_again(fresh, content):
     from uvms.model.symbolic import SymbolicModel
 
@@ -150,10 +156,14 @@ print(json.dumps({"key": m.key, "M": m.mass_matrix(q).tolist(),
 
 def test_two_processes_on_an_empty_cache(tmp_path):
     env = dict(os.environ, UVMS_CACHE_DIR=str(tmp_path))
-    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(2)
+    ]
     outs = [p.communicate(timeout=600) for p in procs]
-    for p, (out, err) in zip(procs, outs):
+    for p, (_, err) in zip(procs, outs, strict=True):
         assert p.returncode == 0, err
     results = [json.loads(out.strip().splitlines()[-1]) for out, _ in outs]
     assert results[0] == results[1]
@@ -190,10 +200,42 @@ def test_4dof_defaults_and_runtime_vector_unchanged():
     prm = Paper4DOFParams()
     assert (prm.energy, prm.restoring) == ("exact", "full")
     m = paper_4dof()
-    assert m.param_names == ("m_v", "m_l", "l_v", "l_l", "dia", "I_v", "E1", "E2", "E3", "E4",
-                             "F1", "F2", "F3", "F4", "rho", "g")
-    expected = [100.0, 20.0, 1.0, 1.0, 0.1, 8.0 / 15.0 * np.pi * 1000.0, 2.0, 2.0, 1.0, 1.0,
-                5.0, 5.0, 1.0, 1.0, 1000.0, 9.81]
+    assert m.param_names == (
+        "m_v",
+        "m_l",
+        "l_v",
+        "l_l",
+        "dia",
+        "I_v",
+        "E1",
+        "E2",
+        "E3",
+        "E4",
+        "F1",
+        "F2",
+        "F3",
+        "F4",
+        "rho",
+        "g",
+    )
+    expected = [
+        100.0,
+        20.0,
+        1.0,
+        1.0,
+        0.1,
+        8.0 / 15.0 * np.pi * 1000.0,
+        2.0,
+        2.0,
+        1.0,
+        1.0,
+        5.0,
+        5.0,
+        1.0,
+        1.0,
+        1000.0,
+        9.81,
+    ]
     np.testing.assert_array_equal(m.p, expected)
     assert "energy" not in prm.runtime_values() and "restoring" not in prm.runtime_values()
 

@@ -11,8 +11,7 @@ import pytest
 
 from uvms.cli import main
 from uvms.errors import ConfigError
-from uvms.model import paper_4dof
-from uvms.model import model_by_name
+from uvms.model import model_by_name, paper_4dof
 from uvms.model.analysis import mass_matrix_bounds, tdc_condition
 
 
@@ -21,8 +20,9 @@ def _number(pattern, text):
 
 
 def test_show_paper_4dof_end_to_end():
-    proc = subprocess.run([sys.executable, "-m", "uvms", "model", "show", "paper-4dof"],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "uvms", "model", "show", "paper-4dof"], capture_output=True, text=True
+    )
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
     assert "q = (x, z, pitch, joint)" in out
@@ -33,8 +33,9 @@ def test_show_paper_4dof_end_to_end():
     assert f"{M0[2, 2]:.6g}" in out
     alpha = _number(r"lower bound alpha \(Eq. 30\) = ([0-9.eE+-]+)", out)
     rng = np.random.default_rng(0)
-    lam = [np.linalg.eigvalsh(m.mass_matrix(np.r_[0, 0, rng.uniform(-np.pi, np.pi, 2)]))[0]
-           for _ in range(300)]
+    lam = [
+        np.linalg.eigvalsh(m.mass_matrix(np.r_[0, 0, rng.uniform(-np.pi, np.pi, 2)]))[0] for _ in range(300)
+    ]
     assert alpha <= min(lam) * (1 + 1e-9)
     assert alpha >= min(lam) * (1 - 1e-2)
     worst = _number(r"\|\|_2 = ([0-9.eE+-]+)", out)
@@ -42,8 +43,7 @@ def test_show_paper_4dof_end_to_end():
 
 
 def test_show_8dof_with_mbar_and_overrides(capsys):
-    assert main(["model", "show", "paper-8dof", "--mbar", "100", "--samples", "64",
-                 "--set", "m_l=25"]) == 0
+    assert main(["model", "show", "paper-8dof", "--mbar", "100", "--samples", "64", "--set", "m_l=25"]) == 0
     out = capsys.readouterr().out
     assert "q = (x, y, z, yaw, pitch, roll, q1, q2)" in out
     assert re.search(r"m_l\s+= 25 kg", out)

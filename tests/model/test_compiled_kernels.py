@@ -33,7 +33,7 @@ def euler_run(fd, q, qd, tau, p, dt, steps, m_index, m_amp):
     return q
 '''
 
-SCRIPT = '''
+SCRIPT = """
 import json, sys
 sys.path.insert(0, {folder!r})
 import numpy as np
@@ -48,12 +48,17 @@ print(json.dumps({{"q": q.tolist(), "hits": sum(st.cache_hits.values()),
                   "misses": sum(st.cache_misses.values()),
                   "model_from_cache": m.structure.from_cache,
                   "sympy_imported": "sympy" in sys.modules}}))
-'''
+"""
 
 
 def _run(folder):
-    out = subprocess.run([sys.executable, "-c", SCRIPT.format(folder=str(folder))],
-                         capture_output=True, text=True, env=dict(os.environ), check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT.format(folder=str(folder))],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ),
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -156,8 +161,7 @@ def test_cache_is_written_reused_and_rebuilt_when_damaged(tmp_path, monkeypatch)
         first = paper_4dof()
         assert not first.structure.from_cache and first.structure.derived_in > 0
         folder = next(tmp_path.glob("v*/models"))
-        assert sorted(p.name for p in folder.iterdir() if p.is_file()) == [
-            f"{name}.py", f"{name}.sym.pickle"]
+        assert sorted(p.name for p in folder.iterdir() if p.is_file()) == [f"{name}.py", f"{name}.sym.pickle"]
         mm._STRUCTURES.clear()
         uc._LOADED.clear()
         sys.modules.pop(name, None)

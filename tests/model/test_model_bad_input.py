@@ -66,8 +66,7 @@ def _one_error_line(capsys, argv: list[str], field: str) -> str:
         (["--set", "=1"], "--set", "expected NAME=VALUE"),
         # values within the ranges whose M(q) is numerically singular: the analysis
         # reports the parameters, never a LinAlgError or NaN
-        (["--set", "m_l=1e-300", "--set", "E=2,2,1,0"], "m_l, E",
-         "M(q) is not positive definite"),
+        (["--set", "m_l=1e-300", "--set", "E=2,2,1,0"], "m_l, E", "M(q) is not positive definite"),
         (["--set", "l_l=1e-7", "--set", "E=2,2,1,0"], "l_l, E", "M(q) is not positive definite"),
         # --mbar
         (["--mbar", ""], "--mbar", "is empty"),
@@ -82,8 +81,11 @@ def _one_error_line(capsys, argv: list[str], field: str) -> str:
         (["--mbar", "0.7,0.7,0.1,-0.1"], "--mbar[3]", "out of range"),
         (["--mbar", "1e300"], "--mbar", "out of range"),
         # --samples: an integer in [1, 10^6], checked before anything is allocated
-        (["--samples", "1e12"], "--samples",
-         "got 1000000000000, more than the limit 1000000 (allowed: integer in [1, 1000000])"),
+        (
+            ["--samples", "1e12"],
+            "--samples",
+            "got 1000000000000, more than the limit 1000000 (allowed: integer in [1, 1000000])",
+        ),
         (["--samples", "1000001"], "--samples", "more than the limit 1000000"),
         (["--samples", "0"], "--samples", "got 0, must be at least 1"),
         (["--samples", "-5"], "--samples", "must be at least 1"),
@@ -150,8 +152,10 @@ def test_samples_limit_is_stated_and_enforced_before_allocation(capsys):
 
 def test_analysis_reports_a_singular_mass_matrix_by_parameter():
     m = paper_4dof(m_l=1e-300, E=(2.0, 2.0, 1.0, 0.0))
-    for call in (lambda: analysis.mass_matrix_bounds(m, samples=16),
-                 lambda: analysis.tdc_condition(m, 0.5, samples=16)):
+    for call in (
+        lambda: analysis.mass_matrix_bounds(m, samples=16),
+        lambda: analysis.tdc_condition(m, 0.5, samples=16),
+    ):
         with pytest.raises(ConfigError) as info:
             call()
         assert info.value.field == "m_l, E"
@@ -160,8 +164,24 @@ def test_analysis_reports_a_singular_mass_matrix_by_parameter():
 
 
 def test_large_but_physical_values_still_work(capsys):
-    assert main(["model", "show", "paper-4dof", "--samples", "64", "--set", "m_l=1e7",
-                 "--set", "l_l=1000", "--mbar", "1e13"]) == 0
+    assert (
+        main(
+            [
+                "model",
+                "show",
+                "paper-4dof",
+                "--samples",
+                "64",
+                "--set",
+                "m_l=1e7",
+                "--set",
+                "l_l=1000",
+                "--mbar",
+                "1e13",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "VIOLATED" in out and "nan" not in out.lower()
 
@@ -177,21 +197,38 @@ def _rod(name: str, joint: str, **kw) -> DHLink:
     [
         # the last link is a rod along its own joint axis (a = 0, d != 0)
         ((_rod("k", "q1", a=0.0, d=1.0),), {}, "links[0]", "joint q1"),
-        ((_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=0.0, d=1.0)), {},
-         "links[1]", "joint q2"),
-        ((_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=0.0, d=-0.3)),
-         {"active": ("x", "z", "pitch", "q1", "q2")}, "links[1]", "joint q2"),
+        (
+            (_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=0.0, d=1.0)),
+            {},
+            "links[1]",
+            "joint q2",
+        ),
+        (
+            (_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=0.0, d=-0.3)),
+            {"active": ("x", "z", "pitch", "q1", "q2")},
+            "links[1]",
+            "joint q2",
+        ),
         # numerically along its axis
         ((_rod("k", "q1", a=1e-9, d=1.0),), {}, "links[0]", "joint q1"),
         # a rod along its axis followed by a joint about the same axis: q1 - q2 moves nothing
-        ((_rod("d", "q1", a=0.0, d=0.5, alpha=0.0), _rod("l", "q2", a=1.0)), {}, "links[0]",
-         "joints q1, q2"),
-        ((_rod("d", "q1", a=0.0, d=0.5, alpha=math.pi), _rod("l", "q2", a=1.0, d=0.2)), {},
-         "links[0]", "joints q1, q2"),
+        ((_rod("d", "q1", a=0.0, d=0.5, alpha=0.0), _rod("l", "q2", a=1.0)), {}, "links[0]", "joints q1, q2"),
+        (
+            (_rod("d", "q1", a=0.0, d=0.5, alpha=math.pi), _rod("l", "q2", a=1.0, d=0.2)),
+            {},
+            "links[0]",
+            "joints q1, q2",
+        ),
         # the joint between two collinear rods is locked at 90 degrees: both spin together
-        ((_rod("d", "q1", a=0.0, d=1.0, alpha=math.pi / 4),
-          _rod("l", "q2", a=1.0, d=1.0, theta0=math.pi / 2)),
-         {"active": ("z", "q1")}, "links[0]", "joint q1"),
+        (
+            (
+                _rod("d", "q1", a=0.0, d=1.0, alpha=math.pi / 4),
+                _rod("l", "q2", a=1.0, d=1.0, theta0=math.pi / 2),
+            ),
+            {"active": ("z", "q1")},
+            "links[0]",
+            "joint q1",
+        ),
     ],
 )
 def test_structurally_singular_descriptions_are_refused(links, kw, field, joints):
@@ -213,11 +250,9 @@ def test_structurally_singular_descriptions_are_refused(links, kw, field, joints
         ((_rod("k", "q1", a=1.0, d=1.0),), {}),
         # a rod along its axis carrying a rod across it: q1 turns the second rod
         ((_rod("d", "q1", a=0.0, d=0.5, alpha=math.pi / 2), _rod("l", "q2", a=1.0)), {}),
-        ((_rod("d", "q1", a=0.0, d=0.5, alpha=0.0), _rod("l", "q2", a=1.0)),
-         {"active": ("x", "z", "q1")}),
+        ((_rod("d", "q1", a=0.0, d=0.5, alpha=0.0), _rod("l", "q2", a=1.0)), {"active": ("x", "z", "q1")}),
         # the paper's arms, and the docs' example
-        ((_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=1.0, alpha=-math.pi / 2)),
-         {}),
+        ((_rod("d", "q1", a=0.5, alpha=math.pi / 2), _rod("l", "q2", a=1.0, alpha=-math.pi / 2)), {}),
     ],
 )
 def test_regular_descriptions_are_accepted(links, kw):
@@ -228,9 +263,11 @@ def test_paper_models_are_accepted():
     Paper4DOFParams()
     Paper8DOFParams().description()
     Paper8DOFParams(energy="literal", active=("x", "z", "pitch", "q2")).description()
-    UVMSDescription(links=(_rod("l", "joint", a=1.0, mass=20.0),),
-                    mount=Mount(direction=(1.0, 0.0, 0.0), rpy=(math.pi / 2, 0.0, 0.0)),
-                    active=("x", "z", "pitch", "joint"))
+    UVMSDescription(
+        links=(_rod("l", "joint", a=1.0, mass=20.0),),
+        mount=Mount(direction=(1.0, 0.0, 0.0), rpy=(math.pi / 2, 0.0, 0.0)),
+        active=("x", "z", "pitch", "joint"),
+    )
 
 
 @pytest.mark.parametrize(
@@ -309,8 +346,10 @@ def test_refused_descriptions_are_exactly_the_singular_ones(monkeypatch, links, 
     active = ("z", "pitch") + tuple(k.joint for k in links)
     vehicle = Vehicle(mass=50.0, radius=0.5, inertia=(2.0, 3.0, 4.0))
     mount = Mount(direction=(0.0, 0.6, 0.8), rpy=(0.2, 0.0, 0.0))
-    make = lambda: UVMSDescription(vehicle=vehicle, links=links, mount=mount, active=active,
-                                   gauss_points=1, **kw)
+
+    def make():
+        return UVMSDescription(vehicle=vehicle, links=links, mount=mount, active=active, gauss_points=1, **kw)
+
     try:
         make()
         refused = False

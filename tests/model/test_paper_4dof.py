@@ -46,10 +46,8 @@ def test_paper_switches_truncated_h_and_literal_energy():
     mp = paper_4dof(restoring="paper")
     ml = paper_4dof(energy="literal")
     for q, _ in random_states(rng, 5):
-        np.testing.assert_allclose(mp.restoring(q), closed_form_h(q, truncated=True),
-                                   rtol=1e-12, atol=1e-8)
-        np.testing.assert_allclose(ml.mass_matrix(q), closed_form_M(q, literal=True),
-                                   rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(mp.restoring(q), closed_form_h(q, truncated=True), rtol=1e-12, atol=1e-8)
+        np.testing.assert_allclose(ml.mass_matrix(q), closed_form_M(q, literal=True), rtol=1e-12, atol=1e-9)
 
 
 def test_mass_matrix_symmetric_positive_definite(m4):
@@ -102,12 +100,12 @@ def test_energy_conserved_without_drag():
     qd0 = np.array([0.5, -0.3, 0.8, 2.0])
     t, q, qd = simulate(m, q0, qd0, 10.0)
     E = energy(m, q, qd)
-    T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd)])
+    T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd, strict=True)])
     assert T.max() - T.min() > 100.0  # energy really moves between T and u
     assert np.abs(E - E[0]).max() < 1e-7 * np.abs(T).max()
     # x is a cyclic coordinate: its generalized momentum (M q̇)_x is conserved
-    px = np.array([(m.mass_matrix(a) @ b)[0] for a, b in zip(q, qd)])
-    pz = np.array([(m.mass_matrix(a) @ b)[1] for a, b in zip(q, qd)])
+    px = np.array([(m.mass_matrix(a) @ b)[0] for a, b in zip(q, qd, strict=True)])
+    pz = np.array([(m.mass_matrix(a) @ b)[1] for a, b in zip(q, qd, strict=True)])
     assert np.abs(px - px[0]).max() < 1e-7 * np.abs(pz).max()
     assert np.abs(pz - pz[0]).max() > 1.0  # buoyancy changes the heave momentum
 

@@ -62,8 +62,7 @@ def forward_kinematics(q, l_v=1.0, d_v=0.5, l_l=1.0):
     return [(p, Rv, None), ((o0 + o1) / 2, R1, (o1 - o0) / d_v), ((o1 + o2) / 2, R2, (o2 - o1) / l_l)]
 
 
-def independent_energies(q, qd, m_v=100.0, m_d=10.0, m_l=20.0, l_v=1.0, d_v=0.5, l_l=1.0,
-                         dia=0.1, eps=1e-6):
+def independent_energies(q, qd, m_v=100.0, m_d=10.0, m_l=20.0, l_v=1.0, d_v=0.5, l_l=1.0, dia=0.1, eps=1e-6):
     bodies = forward_kinematics(q, l_v, d_v, l_l)
     plus = forward_kinematics(q + eps * qd, l_v, d_v, l_l)
     minus = forward_kinematics(q - eps * qd, l_v, d_v, l_l)
@@ -71,7 +70,7 @@ def independent_energies(q, qd, m_v=100.0, m_d=10.0, m_l=20.0, l_v=1.0, d_v=0.5,
     A = 2 / 3 * math.pi * RHO * l_v**3
     T = 0.0
     u = 0.0
-    for k, ((c, R, e), (cp, Rp, _), (cm, Rm, _)) in enumerate(zip(bodies, plus, minus)):
+    for k, ((c, R, e), (cp, Rp, _), (cm, Rm, _)) in enumerate(zip(bodies, plus, minus, strict=True)):
         v = (cp - cm) / (2 * eps)
         W = (Rp - Rm) / (2 * eps) @ R.T
         w = np.array([W[2, 1], W[0, 2], W[1, 0]])
@@ -114,8 +113,9 @@ def test_restoring_is_gradient_of_potential(m8):
         for k in range(8):
             e = np.zeros(8)
             e[k] = eps
-            grad[k] = (independent_energies(q + e, np.zeros(8))[1]
-                       - independent_energies(q - e, np.zeros(8))[1]) / (2 * eps)
+            grad[k] = (
+                independent_energies(q + e, np.zeros(8))[1] - independent_energies(q - e, np.zeros(8))[1]
+            ) / (2 * eps)
         np.testing.assert_allclose(m8.restoring(q), grad, rtol=1e-6, atol=1e-4)
 
 
@@ -156,11 +156,11 @@ def test_energy_conserved_without_drag_8dof():
     qd0 = np.array([0.3, -0.2, 0.1, 0.2, -0.1, 0.3, 1.0, -1.5])
     t, q, qd = simulate(m, q0, qd0, 10.0, n_out=101)
     E = energy(m, q, qd)
-    T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd)])
+    T = np.array([m.kinetic_energy(a, b) for a, b in zip(q, qd, strict=True)])
     assert T.max() - T.min() > 10.0
     assert np.abs(E - E[0]).max() < 1e-7 * np.abs(T).max()
     # x and y are cyclic: their generalized momenta are conserved
-    P = np.array([m.mass_matrix(a) @ b for a, b in zip(q, qd)])
+    P = np.array([m.mass_matrix(a) @ b for a, b in zip(q, qd, strict=True)])
     assert np.abs(P[:, :2] - P[0, :2]).max() < 1e-7 * np.abs(P).max()
     assert np.abs(P[:, 2] - P[0, 2]).max() > 1.0  # heave momentum is not conserved
 
@@ -170,9 +170,15 @@ def test_drag_dissipates(m8):
     for q, qd in random_states(rng, 50):
         assert qd @ m8.drag(q, qd) > 0
     m = paper_8dof(m_v=4000.0)
-    t, q, qd = simulate(m, np.array([0, 0, 0, 0.2, 0.3, -0.2, 0.5, -0.4]),
-                        np.array([0.3, -0.2, 0.1, 0.2, -0.1, 0.3, 1.0, -1.5]), 5.0,
-                        rtol=1e-9, atol=1e-9, n_out=51)
+    t, q, qd = simulate(
+        m,
+        np.array([0, 0, 0, 0.2, 0.3, -0.2, 0.5, -0.4]),
+        np.array([0.3, -0.2, 0.1, 0.2, -0.1, 0.3, 1.0, -1.5]),
+        5.0,
+        rtol=1e-9,
+        atol=1e-9,
+        n_out=51,
+    )
     E = energy(m, q, qd)
     assert E[-1] < E[0]
     assert np.all(np.diff(E) <= 1e-6 * np.abs(E).max())
@@ -214,10 +220,10 @@ def test_locked_8dof_equals_4dof_of_same_geometry(m8):
         q4, qd4 = rng.uniform(-2, 2, 4), rng.normal(size=4)
         q8, qd8 = np.zeros(8), np.zeros(8)
         q8[idx], qd8[idx] = q4, qd4
-        np.testing.assert_allclose(m4.mass_matrix(q4), m8.mass_matrix(q8)[np.ix_(idx, idx)],
-                                   rtol=1e-12, atol=1e-10)
-        np.testing.assert_allclose(m4.coriolis(q4, qd4), m8.coriolis(q8, qd8)[idx],
-                                   rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(
+            m4.mass_matrix(q4), m8.mass_matrix(q8)[np.ix_(idx, idx)], rtol=1e-12, atol=1e-10
+        )
+        np.testing.assert_allclose(m4.coriolis(q4, qd4), m8.coriolis(q8, qd8)[idx], rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(m4.drag(q4, qd4), m8.drag(q8, qd8)[idx], rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(m4.restoring(q4), m8.restoring(q8)[idx], rtol=1e-12, atol=1e-8)
         assert m4.kinetic_energy(q4, qd4) == pytest.approx(m8.kinetic_energy(q8, qd8), rel=1e-12)
@@ -244,11 +250,9 @@ def test_builder_reproduces_the_hand_derived_paper_4dof():
     rng = np.random.default_rng(19)
     for _ in range(10):
         q, qd = rng.uniform(-3, 3, 4), rng.normal(size=4)
-        np.testing.assert_allclose(m4.mass_matrix(q), S @ mb.mass_matrix(S @ q) @ S,
-                                   rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(m4.mass_matrix(q), S @ mb.mass_matrix(S @ q) @ S, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(m4.restoring(q), S @ mb.restoring(S @ q), rtol=1e-12, atol=1e-8)
-        np.testing.assert_allclose(m4.coriolis(q, qd), S @ mb.coriolis(S @ q, S @ qd),
-                                   rtol=1e-10, atol=1e-8)
+        np.testing.assert_allclose(m4.coriolis(q, qd), S @ mb.coriolis(S @ q, S @ qd), rtol=1e-10, atol=1e-8)
 
 
 def test_paper_truncated_h_and_literal_energy_switches():
@@ -271,13 +275,16 @@ def test_vehicle_rotational_energy_exact_and_literal():
     for _ in range(5):
         q = rng.uniform(-1.2, 1.2, 6)
         roll, pitch = q[5], q[4]
-        E = np.array([  # ω_body = E @ (yaw, pitch, roll) rates
-            [-math.sin(pitch), 0.0, 1.0],
-            [math.sin(roll) * math.cos(pitch), math.cos(roll), 0.0],
-            [math.cos(roll) * math.cos(pitch), -math.sin(roll), 0.0],
-        ])
-        np.testing.assert_allclose(exact.mass_matrix(q)[3:, 3:],
-                                   E.T @ np.diag([1.0, 2.0, 3.0]) @ E, atol=1e-12)
+        E = np.array(
+            [  # ω_body = E @ (yaw, pitch, roll) rates
+                [-math.sin(pitch), 0.0, 1.0],
+                [math.sin(roll) * math.cos(pitch), math.cos(roll), 0.0],
+                [math.cos(roll) * math.cos(pitch), -math.sin(roll), 0.0],
+            ]
+        )
+        np.testing.assert_allclose(
+            exact.mass_matrix(q)[3:, 3:], E.T @ np.diag([1.0, 2.0, 3.0]) @ E, atol=1e-12
+        )
         np.testing.assert_allclose(literal.mass_matrix(q)[3:, 3:], np.diag([3.0, 2.0, 1.0]))
 
 
@@ -294,8 +301,10 @@ def _body_rate_matrix(R_of, q, eps=1e-6):
 
 @pytest.mark.parametrize(
     ("euler", "R_of"),
-    [("zyx", lambda q: _rz(q[3]) @ _ry(q[4]) @ _rx(q[5])),
-     ("zxy", lambda q: _rz(q[3]) @ _rx(q[5]) @ _ry(q[4]))],
+    [
+        ("zyx", lambda q: _rz(q[3]) @ _ry(q[4]) @ _rx(q[5])),
+        ("zxy", lambda q: _rz(q[3]) @ _rx(q[5]) @ _ry(q[4])),
+    ],
 )
 def test_vehicle_rotational_energy_of_both_euler_conventions(euler, R_of):
     veh = Vehicle(mass=10.0, radius=0.5, inertia=(1.0, 2.0, 3.0))
@@ -304,8 +313,7 @@ def test_vehicle_rotational_energy_of_both_euler_conventions(euler, R_of):
     for _ in range(5):
         q = rng.uniform(-1.2, 1.2, 6)
         E = _body_rate_matrix(R_of, q)
-        np.testing.assert_allclose(m.mass_matrix(q)[3:, 3:], E.T @ np.diag([1.0, 2.0, 3.0]) @ E,
-                                   atol=1e-8)
+        np.testing.assert_allclose(m.mass_matrix(q)[3:, 3:], E.T @ np.diag([1.0, 2.0, 3.0]) @ E, atol=1e-8)
 
 
 def test_zxy_convention_is_regular_at_pitch_90_degrees():
@@ -339,8 +347,13 @@ def test_with_params_reuses_kernels(m8):
         (lambda: Vehicle(added_mass=(1, 2)), "vehicle.added_mass"),
         (lambda: DHLink("k", "q9", a=0.0, alpha=0.0), "link[k].a"),
         (lambda: DHLink("k", "q9", a=1.0, alpha=0.0, mass=-1.0), "link[k].mass"),
-        (lambda: DHLink("k", "x", a=1.0, alpha=0.0).joint and UVMSDescription(
-            links=(DHLink("k", "x", a=1.0, alpha=0.0),)), "links"),
+        (
+            lambda: (
+                DHLink("k", "x", a=1.0, alpha=0.0).joint
+                and UVMSDescription(links=(DHLink("k", "x", a=1.0, alpha=0.0),))
+            ),
+            "links",
+        ),
         (lambda: Mount(direction=(1.0, 1.0, 0.0)), "mount.direction"),
         (lambda: build_model("paper-8dof"), "description"),
     ],

@@ -83,17 +83,18 @@ def test_values_inside_a_keys_range_are_accepted(row):
             reason = CROSS_KEY.get((row.key, model))
             other_key = exc.field != row.key and not exc.field.startswith(row.key + "[")
             # the duration is also bounded by the run's memory and by one control period
-            run_size = row.key == "duration" and ("records" in exc.problem
-                                                  or "control period" in exc.problem)
-            assert other_key or run_size or (reason and reason in exc.problem), \
-                (row.key, value, str(exc))
+            run_size = row.key == "duration" and ("records" in exc.problem or "control period" in exc.problem)
+            assert other_key or run_size or (reason and reason in exc.problem), (row.key, value, str(exc))
     assert accepted >= 1 or not values, row.key
 
 
 def test_every_part_key_is_declared_and_listed():
     listed = {(r.key, r.when) for r in ROWS}
-    for table, (registry, _) in {**PART_TABLES, "controller": (REGISTRY, None),
-                                 "controller.tuner": (TUNERS, None)}.items():
+    for table, (registry, _) in {
+        **PART_TABLES,
+        "controller": (REGISTRY, None),
+        "controller.tuner": (TUNERS, None),
+    }.items():
         for name, cls in registry.items():
             for key in cls.keys:
                 when = ((f"{table}.type", name),)
@@ -104,8 +105,9 @@ def test_every_part_key_is_declared_and_listed():
         if not row.when and row.spec.default is not None and "." in row.key:
             table, key = row.key.split(".", 1)
             if table in ("sim", "metrics") and key in scen[table]:
-                assert load({"controller": {"type": "tdc"}}).to_dict()[table][key] == \
-                    row.spec.default, row.key
+                assert load({"controller": {"type": "tdc"}}).to_dict()[table][key] == row.spec.default, (
+                    row.key
+                )
 
 
 def test_ranges_reviewed_against_physics():
@@ -119,13 +121,32 @@ def test_ranges_reviewed_against_physics():
         assert isinstance(spec.range, Range), key
         return spec.range
 
-    for key in ("plant.m_v", "plant.m_l", "plant.l_v", "plant.l_l", "controller.L",
-                "duration", "sim.rtol", "sim.atol", "actuator.time_constant",
-                "controller.phi", "controller.lambda1", "sim.divergence_bound"):
+    for key in (
+        "plant.m_v",
+        "plant.m_l",
+        "plant.l_v",
+        "plant.l_l",
+        "controller.L",
+        "duration",
+        "sim.rtol",
+        "sim.atol",
+        "actuator.time_constant",
+        "controller.phi",
+        "controller.lambda1",
+        "sim.divergence_bound",
+    ):
         r = rng(key)
         assert r.low == 0.0 and r.low_open, key
-    for key in ("plant.rho", "plant.g", "controller.k_D", "controller.k_P", "controller.N1",
-                "noise.q_std", "disturbance.frequency", "metrics.transient"):
+    for key in (
+        "plant.rho",
+        "plant.g",
+        "controller.k_D",
+        "controller.k_P",
+        "controller.N1",
+        "noise.q_std",
+        "disturbance.frequency",
+        "metrics.transient",
+    ):
         r = rng(key)
         assert r.low == 0.0 and not r.low_open, key
     assert rng("controller.L").high == 1.0 and rng("sim.substeps").kind == "int"

@@ -11,8 +11,14 @@ from uvms.errors import ConfigError, FileFormatError
 from uvms.scenarios import available, load, parse_overrides
 from uvms.sim.expr import compile_expression, eval_program
 
-SHIPPED = ("paper-fig9-smc", "paper-fig10", "paper-fig11", "paper-tdc",
-           "paper-fig10-calibrated", "paper-fig11-calibrated")
+SHIPPED = (
+    "paper-fig9-smc",
+    "paper-fig10",
+    "paper-fig11",
+    "paper-tdc",
+    "paper-fig10-calibrated",
+    "paper-fig11-calibrated",
+)
 
 
 def test_shipped_scenarios_load_and_keep_contract_keys():
@@ -21,9 +27,18 @@ def test_shipped_scenarios_load_and_keep_contract_keys():
         sc = load(name)
         d = sc.to_dict()
         assert d["name"] == name and sc.name == name
-        for key in ("description", "duration", "seed", "plant.model", "controller.type",
-                    "controller.L", "disturbance.type", "sim.substeps", "sim.record_every",
-                    "metrics.transient"):
+        for key in (
+            "description",
+            "duration",
+            "seed",
+            "plant.model",
+            "controller.type",
+            "controller.L",
+            "disturbance.type",
+            "sim.substeps",
+            "sim.record_every",
+            "metrics.transient",
+        ):
             assert sc.get(key) is not None, (name, key)
 
 
@@ -41,8 +56,7 @@ def test_literal_values_of_the_paper():
     f11 = load("paper-fig11").to_dict()
     assert f11["controller"]["L"] == 0.007
     assert f11["plant"]["schedule"] == {"m_l": "20 + 5*cos(t)"}
-    assert f11["disturbance"] == {"type": "sine", "amplitude": 1.0, "frequency": 4.0,
-                                  "phase": 0.0}
+    assert f11["disturbance"] == {"type": "sine", "amplitude": 1.0, "frequency": 4.0, "phase": 0.0}
 
 
 def test_overrides_dict_and_strings_agree():
@@ -53,10 +67,9 @@ def test_overrides_dict_and_strings_agree():
 
 
 def test_override_values_are_toml_literals_or_strings():
-    assert parse_overrides(["a.b=1", "a.c=1.5", "a.d=[1, 2]", "a.e=\"x\"", "a.f=tdc",
-                            "a.g=20 + 5*cos(t)", "a.h=true"]) == {
-        "a.b": 1, "a.c": 1.5, "a.d": [1, 2], "a.e": "x", "a.f": "tdc",
-        "a.g": "20 + 5*cos(t)", "a.h": True}
+    assert parse_overrides(
+        ["a.b=1", "a.c=1.5", "a.d=[1, 2]", 'a.e="x"', "a.f=tdc", "a.g=20 + 5*cos(t)", "a.h=true"]
+    ) == {"a.b": 1, "a.c": 1.5, "a.d": [1, 2], "a.e": "x", "a.f": "tdc", "a.g": "20 + 5*cos(t)", "a.h": True}
 
 
 def test_changing_controller_type_drops_foreign_keys():
@@ -66,35 +79,38 @@ def test_changing_controller_type_drops_foreign_keys():
     assert "tuner" not in d and d["M_bar"] == [0.7, 0.7, 0.1, 0.1]
 
 
-@pytest.mark.parametrize("override, field", [
-    ("controller.bogus=1", "controller.bogus"),
-    ("controller.L=-0.001", "controller.L"),
-    ("controller.L=\"fast\"", "controller.L"),
-    ("controller.k_D=[1, 2]", "controller.k_D"),
-    ("controller.M_bar=\"diagonal\"", "controller.M_bar"),
-    ("controller.type=magic", "controller.type"),
-    ("controller.tuner.type=neural", "controller.tuner.type"),
-    ("controller.tuner.surface=cubic", "controller.tuner.surface"),
-    ("controller.tuner.s_scale=0", "controller.tuner.s_scale"),
-    ("sim.substeps=0", "sim.substeps"),
-    ("sim.substeps=2.5", "sim.substeps"),
-    ("sim.integrator=euler", "sim.integrator"),
-    ("sim.unknown=1", "sim.unknown"),
-    ("plant.m_l=-1", "plant.m_l"),
-    ("plant.wings=2", "plant.wings"),
-    ("plant.model=submarine", "plant.model"),
-    ("plant.schedule.m_l=20 + os.system(1)", "plant.schedule.m_l"),
-    ("plant.q0=[1, 2]", "plant.q0"),
-    ("disturbance.type=storm", "disturbance.type"),
-    ("disturbance.frequency=-1", "disturbance.frequency"),
-    ("noise.type=gaussian", None),
-    ("noise.q_std=-1", "noise.q_std"),
-    ("metrics.transient=-1", "metrics.transient"),
-    ("duration=0", "duration"),
-    ("seed=1.5", "seed"),
-    ("extra=1", "extra"),
-    ("duration.sub=1", "duration"),
-])
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("controller.bogus=1", "controller.bogus"),
+        ("controller.L=-0.001", "controller.L"),
+        ('controller.L="fast"', "controller.L"),
+        ("controller.k_D=[1, 2]", "controller.k_D"),
+        ('controller.M_bar="diagonal"', "controller.M_bar"),
+        ("controller.type=magic", "controller.type"),
+        ("controller.tuner.type=neural", "controller.tuner.type"),
+        ("controller.tuner.surface=cubic", "controller.tuner.surface"),
+        ("controller.tuner.s_scale=0", "controller.tuner.s_scale"),
+        ("sim.substeps=0", "sim.substeps"),
+        ("sim.substeps=2.5", "sim.substeps"),
+        ("sim.integrator=euler", "sim.integrator"),
+        ("sim.unknown=1", "sim.unknown"),
+        ("plant.m_l=-1", "plant.m_l"),
+        ("plant.wings=2", "plant.wings"),
+        ("plant.model=submarine", "plant.model"),
+        ("plant.schedule.m_l=20 + os.system(1)", "plant.schedule.m_l"),
+        ("plant.q0=[1, 2]", "plant.q0"),
+        ("disturbance.type=storm", "disturbance.type"),
+        ("disturbance.frequency=-1", "disturbance.frequency"),
+        ("noise.type=gaussian", None),
+        ("noise.q_std=-1", "noise.q_std"),
+        ("metrics.transient=-1", "metrics.transient"),
+        ("duration=0", "duration"),
+        ("seed=1.5", "seed"),
+        ("extra=1", "extra"),
+        ("duration.sub=1", "duration"),
+    ],
+)
 def test_bad_values_name_the_key(override, field):
     if field is None:  # valid: gaussian noise with default (zero) deviations
         load("paper-fig10", [override])
@@ -160,8 +176,15 @@ def test_resolved_dict_holds_only_toml_types():
         check(load(name).to_dict())
 
 
-@pytest.mark.parametrize("text", ["20 + 5*cos(t)", "-t**2/3 + sqrt(abs(sin(pi*t)))",
-                                  "exp(-t/2)*tanh(t) - log(1 + t)", "2*(t - 1)/(t + 3)"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "20 + 5*cos(t)",
+        "-t**2/3 + sqrt(abs(sin(pi*t)))",
+        "exp(-t/2)*tanh(t) - log(1 + t)",
+        "2*(t - 1)/(t + 3)",
+    ],
+)
 def test_schedule_expressions_match_python(text):
     ops, consts = compile_expression(text, "f")
     stack = np.empty(32)
@@ -169,4 +192,5 @@ def test_schedule_expressions_match_python(text):
     env["abs"] = abs
     for t in (0.0, 0.3, 1.7, 9.9):
         assert eval_program(ops, consts, 0, ops.shape[0], t, stack) == pytest.approx(
-            eval(text, env, {"t": t}), rel=1e-14)
+            eval(text, env, {"t": t}), rel=1e-14
+        )

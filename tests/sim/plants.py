@@ -58,8 +58,7 @@ class LinearPlant:
 
     param_names = ("m", "c", "k", "g0")
 
-    def __init__(self, n: int = 2, m: float = 2.0, c: float = 0.0, k: float = 0.0,
-                 g0: float = 0.0) -> None:
+    def __init__(self, n: int = 2, m: float = 2.0, c: float = 0.0, k: float = 0.0, g0: float = 0.0) -> None:
         self.n = n
         self.names = tuple(f"c{i}" for i in range(n))
         self.p = np.array([m, c, k, g0], dtype=np.float64)

@@ -7,8 +7,18 @@ import math
 import numpy as np
 import pytest
 
-from uvms.metrics import (compute_metrics, energy, flatten, iae, ise, itae,
-                                   max_abs_error, rmse, settling_time, total_variation)
+from uvms.metrics import (
+    compute_metrics,
+    energy,
+    flatten,
+    iae,
+    ise,
+    itae,
+    max_abs_error,
+    rmse,
+    settling_time,
+    total_variation,
+)
 
 
 def test_error_integrals_of_a_sine():
@@ -16,7 +26,7 @@ def test_error_integrals_of_a_sine():
     e = np.sin(t)
     assert iae(t, e) == pytest.approx(4.0, rel=1e-6)
     assert ise(t, e) == pytest.approx(math.pi, rel=1e-6)
-    assert itae(t, e) == pytest.approx(4 * math.pi, rel=1e-6)   # π + 3π
+    assert itae(t, e) == pytest.approx(4 * math.pi, rel=1e-6)  # π + 3π
     assert rmse(e) == pytest.approx(1 / math.sqrt(2), rel=1e-3)
     assert max_abs_error(e) == pytest.approx(1.0, abs=1e-6)
 
@@ -26,8 +36,7 @@ def test_energy_of_a_held_torque_is_exact():
     t = np.arange(100) * L
     tau = np.where(t < 0.5, 2.0, -3.0)[:, None] * np.array([1.0, 0.5])
     # 50 periods at 2 and 50 at −3, each held for L
-    np.testing.assert_allclose(energy(t, tau, period=L), [0.5 * 4 + 0.5 * 9,
-                                                          0.25 * (0.5 * 4 + 0.5 * 9)])
+    np.testing.assert_allclose(energy(t, tau, period=L), [0.5 * 4 + 0.5 * 9, 0.25 * (0.5 * 4 + 0.5 * 9)])
     np.testing.assert_allclose(total_variation(tau), [5.0, 2.5])
 
 
@@ -36,8 +45,8 @@ def test_settling_time():
     e = np.exp(-t)
     st = settling_time(t, np.stack([e, np.ones_like(t), 0.001 * e], axis=1), 0.02)
     assert st[0] == pytest.approx(math.log(50), abs=1e-3)
-    assert st[1] is None           # never inside the band
-    assert st[2] == 0.0            # always inside
+    assert st[1] is None  # never inside the band
+    assert st[2] == 0.0  # always inside
 
 
 def test_compute_metrics_layout_and_after_transient():

@@ -6,6 +6,8 @@ the literal runs are asserted to do what we measured them to do.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 from test_loop import _analytic_error
@@ -36,10 +38,14 @@ def test_tdc_with_mbar_equal_M_follows_eq26_on_the_paper_model(model, ref):
         e, ed = res.e, res.qd_ref - res.qd
         k0 = 4
         t = res.t[k0:] - res.t[k0]
-        devs.append(max(float(np.max(np.abs(e[k0:, i] - _analytic_error(
-            t, e[k0, i], ed[k0, i], 20.0, 5.0)))) for i in range(4)))
+        devs.append(
+            max(
+                float(np.max(np.abs(e[k0:, i] - _analytic_error(t, e[k0, i], ed[k0, i], 20.0, 5.0))))
+                for i in range(4)
+            )
+        )
     assert devs[-1] < 1e-3
-    for a, b in zip(devs, devs[1:]):
+    for a, b in pairwise(devs):
         assert 1.8 < a / b < 6.0, devs
 
 
@@ -47,10 +53,11 @@ def test_rk4_substeps_converge_at_order_4_against_adaptive(model, ref):
     """Same controller samples, plant by RK4 with 1, 2, 4 sub-steps vs DOP853 (rtol 1e-12)."""
     ctrl = ComputedTorque(L=0.02, k_D=(20.0,) * 4, k_P=(5.0,) * 4)
     system = ClosedLoop(model, ctrl, reference=ref)
-    exact = simulate(system, 0.6, options=SimOptions(integrator="adaptive", rtol=1e-12,
-                                                     atol=1e-12))
-    errs = [float(np.max(np.abs(simulate(system, 0.6, options=SimOptions(substeps=s)).qd
-                                - exact.qd))) for s in (1, 2, 4)]
+    exact = simulate(system, 0.6, options=SimOptions(integrator="adaptive", rtol=1e-12, atol=1e-12))
+    errs = [
+        float(np.max(np.abs(simulate(system, 0.6, options=SimOptions(substeps=s)).qd - exact.qd)))
+        for s in (1, 2, 4)
+    ]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.6) and np.all(orders < 4.6), (errs, orders)
 
@@ -68,15 +75,18 @@ RMSE_AFTER = 2e-3
 MAX_AFTER = 5e-3
 
 
-@pytest.mark.parametrize("name, overrides", [
-    ("paper-fig10-calibrated", {}),
-    ("paper-fig11-calibrated", {}),
-    # the disturbances of Fig. 11 at the short period of Fig. 10
-    ("paper-fig11-calibrated", {"controller.L": 0.001}),
-    # the sampled surface table instead of the exact Mamdani kernel, in the closed loop
-    ("paper-fig10-calibrated", {"controller.tuner.surface": "table"}),
-    ("paper-fig11-calibrated", {"controller.tuner.surface": "table"}),
-])
+@pytest.mark.parametrize(
+    "name, overrides",
+    [
+        ("paper-fig10-calibrated", {}),
+        ("paper-fig11-calibrated", {}),
+        # the disturbances of Fig. 11 at the short period of Fig. 10
+        ("paper-fig11-calibrated", {"controller.L": 0.001}),
+        # the sampled surface table instead of the exact Mamdani kernel, in the closed loop
+        ("paper-fig10-calibrated", {"controller.tuner.surface": "table"}),
+        ("paper-fig11-calibrated", {"controller.tuner.surface": "table"}),
+    ],
+)
 def test_calibrated_controller_tracks_all_references(name, overrides):
     res = uvms.run(name, overrides)
     assert not res.diverged, res.message
@@ -94,8 +104,7 @@ def test_calibrated_is_slower_at_7ms_than_at_1ms():
     fast = uvms.run("paper-fig11-calibrated", {"controller.L": 0.001})
     slow = uvms.run("paper-fig11-calibrated")
     for dof in ("x", "pitch", "joint"):
-        assert (slow.metrics["dofs"][dof]["settling_time"]
-                > fast.metrics["dofs"][dof]["settling_time"]), dof
+        assert slow.metrics["dofs"][dof]["settling_time"] > fast.metrics["dofs"][dof]["settling_time"], dof
 
 
 def test_literal_fig10_diverges_in_pitch():
@@ -132,8 +141,7 @@ def test_chunked_run_with_progress_equals_single_call():
     """The progress callback splits the loop into chunks; the state carries over exactly."""
     calls = []
     a = uvms.run("paper-fig10-calibrated", {"duration": 1.0})
-    b = uvms.run("paper-fig10-calibrated", {"duration": 1.0},
-                 progress=lambda done, total: calls.append(done))
+    b = uvms.run("paper-fig10-calibrated", {"duration": 1.0}, progress=lambda done, total: calls.append(done))
     assert len(calls) > 50
     for key in ("q", "qd", "tau", "k_fuzz"):
         assert np.array_equal(getattr(a, key), getattr(b, key)), key

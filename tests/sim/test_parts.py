@@ -19,17 +19,16 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 import pytest
-from conftest import constant_reference
 from plants import LinearPlant
 from scipy.integrate import solve_ivp
 
 import uvms
+from conftest import constant_reference
 from uvms.control import PID, TDC, Controller, FuzzyGainTuner
 from uvms.errors import ConfigError
 from uvms.fuzzy import FIS, Rule, as_variable
 from uvms.parts import Layout
-from uvms.sim import ACTUATORS, ClosedLoop, FirstOrderLag, SimOptions, simulate
-from uvms.sim import compose
+from uvms.sim import ACTUATORS, ClosedLoop, FirstOrderLag, SimOptions, compose, simulate
 
 
 @nb.njit(cache=True)
@@ -62,9 +61,12 @@ def lagged_double_integrator(t, tau_c, T, m=1.0):
 
 def test_first_order_lag_matches_its_closed_form():
     T, tau_c = 0.05, 2.0
-    system = ClosedLoop(LinearPlant(n=1, m=1.0), ConstantTorque(L=0.002, level=(tau_c,)),
-                        reference=constant_reference(1, 0.0),
-                        actuator=FirstOrderLag(time_constant=(T,)))
+    system = ClosedLoop(
+        LinearPlant(n=1, m=1.0),
+        ConstantTorque(L=0.002, level=(tau_c,)),
+        reference=constant_reference(1, 0.0),
+        actuator=FirstOrderLag(time_constant=(T,)),
+    )
     res = simulate(system, 0.5, options=SimOptions(substeps=4))
     exact = lagged_double_integrator(res.t, tau_c, T)
     np.testing.assert_allclose(res.q[:, 0], exact, rtol=0, atol=1e-12)
@@ -79,9 +81,13 @@ def test_first_order_lag_against_solve_ivp_with_a_feedback_controller():
     T, L, m = 0.02, 0.01, 2.0
     plant = LinearPlant(n=1, m=m, c=0.5, k=1.0)
     ctrl = PID(L=L, K_P=(40.0,), K_I=(2.0,), K_D=(8.0,))
-    res = simulate(ClosedLoop(plant, ctrl, reference=constant_reference(1, 1.0),
-                              actuator=FirstOrderLag(time_constant=(T,))), 1.0,
-                   options=SimOptions(substeps=8))
+    res = simulate(
+        ClosedLoop(
+            plant, ctrl, reference=constant_reference(1, 1.0), actuator=FirstOrderLag(time_constant=(T,))
+        ),
+        1.0,
+        options=SimOptions(substeps=8),
+    )
     y = np.zeros(3)
     for k in range(len(res.t) - 1):
         tau_k = res.tau[k, 0]
@@ -97,10 +103,14 @@ def test_first_order_lag_against_solve_ivp_with_a_feedback_controller():
 
 def test_lag_from_a_scenario_and_its_limits():
     ideal = uvms.run("paper-fig10-calibrated", {"duration": 0.5})
-    fast = uvms.run("paper-fig10-calibrated", {"duration": 0.5, "actuator.type": "first-order",
-                                               "actuator.time_constant": 1e-9})
-    slow = uvms.run("paper-fig10-calibrated", {"duration": 0.5, "actuator.type": "first-order",
-                                               "actuator.time_constant": 0.05})
+    fast = uvms.run(
+        "paper-fig10-calibrated",
+        {"duration": 0.5, "actuator.type": "first-order", "actuator.time_constant": 1e-9},
+    )
+    slow = uvms.run(
+        "paper-fig10-calibrated",
+        {"duration": 0.5, "actuator.type": "first-order", "actuator.time_constant": 0.05},
+    )
     assert fast.scenario["actuator"] == {"type": "first-order", "time_constant": 1e-9}
     assert ideal.scenario["actuator"] == {"type": "ideal"}
     # T → 0 approaches the ideal actuator; it is not equal to it: at the first RK4 stage
@@ -109,9 +119,10 @@ def test_lag_from_a_scenario_and_its_limits():
     # A slow actuator breaks time-delay estimation, which takes the commanded τ(t − L)
     # for the applied one (Eq. 27): the loop diverges.
     assert slow.diverged and not ideal.diverged
-    with pytest.raises(ConfigError, match=r"^actuator.time_constant: out of range, got 0 \(allowed: \(0, inf\) s\)"):
-        uvms.scenarios.load("paper-fig10", {"actuator.type": "first-order",
-                                            "actuator.time_constant": 0.0})
+    with pytest.raises(
+        ConfigError, match=r"^actuator.time_constant: out of range, got 0 \(allowed: \(0, inf\) s\)"
+    ):
+        uvms.scenarios.load("paper-fig10", {"actuator.type": "first-order", "actuator.time_constant": 0.0})
     with pytest.raises(ConfigError, match=r"^actuator.type: unknown actuator 'x'"):
         uvms.scenarios.load("paper-fig10", {"actuator.type": "x"})
     assert set(ACTUATORS) == {"ideal", "first-order"}
@@ -119,13 +130,18 @@ def test_lag_from_a_scenario_and_its_limits():
 
 def _gappy_fis() -> FIS:
     """Two inputs on [-1, 1] whose terms leave (-0.2, 0.2) of ``s`` uncovered: no rule fires."""
-    s = as_variable("s", -1.0, 1.0, [("N", "trapezoid", (-1.0, -1.0, -0.5, -0.2)),
-                                     ("P", "trapezoid", (0.2, 0.5, 1.0, 1.0))])
+    s = as_variable(
+        "s",
+        -1.0,
+        1.0,
+        [("N", "trapezoid", (-1.0, -1.0, -0.5, -0.2)), ("P", "trapezoid", (0.2, 0.5, 1.0, 1.0))],
+    )
     sd = as_variable("sdot", -1.0, 1.0, [("A", "trapezoid", (-1.0, -1.0, 1.0, 1.0))])
-    k = as_variable("k", 0.0, 1.0, [("lo", "triangle", (0.0, 0.0, 0.6)),
-                                    ("hi", "triangle", (0.4, 1.0, 1.0))])
-    rules = (Rule((("s", "N", False), ("sdot", "A", False)), (("k", "lo"),)),
-             Rule((("s", "P", False), ("sdot", "A", False)), (("k", "hi"),)))
+    k = as_variable("k", 0.0, 1.0, [("lo", "triangle", (0.0, 0.0, 0.6)), ("hi", "triangle", (0.4, 1.0, 1.0))])
+    rules = (
+        Rule((("s", "N", False), ("sdot", "A", False)), (("k", "lo"),)),
+        Rule((("s", "P", False), ("sdot", "A", False)), (("k", "hi"),)),
+    )
     return FIS(inputs=(s, sd), outputs=(k,), rules=rules, no_fire="hold", no_fire_value=0.5)
 
 
@@ -138,13 +154,11 @@ def test_hold_policy_keeps_one_held_value_per_coordinate():
     fis = _gappy_fis()
     n, L, lam, s_scale, sd_scale = 2, 0.01, 5.0, 1.0, 100.0
     ctrl = PID(L=L, K_P=(10.0,) * n, K_I=(0.0,) * n, K_D=(2.0,) * n)
-    tuner = FuzzyGainTuner(fis=fis, lam=(lam,) * n, s_scale=(s_scale,) * n,
-                           sdot_scale=(sd_scale,) * n)
+    tuner = FuzzyGainTuner(fis=fis, lam=(lam,) * n, s_scale=(s_scale,) * n, sdot_scale=(sd_scale,) * n)
     assert tuner.kernel_state
     ref = constant_reference(n, 0.0)
     ref[0, 0] = 1.0  # coordinate 0 must travel to 1; coordinate 1 stays at 0
-    res = simulate(ClosedLoop(LinearPlant(n=n, m=1.0, c=1.0), ctrl, reference=ref,
-                              tuner=tuner), 1.0)
+    res = simulate(ClosedLoop(LinearPlant(n=n, m=1.0, c=1.0), ctrl, reference=ref, tuner=tuner), 1.0)
     e, ed = res.e, res.qd_ref - res.qd
     integ = np.cumsum(e, axis=0) * L
     s = ed + lam * e + lam**2 / 2 * integ
@@ -200,8 +214,11 @@ def test_model_registry_agrees_with_the_models():
 
 
 def test_plant_key_errors_come_from_the_registry():
-    with pytest.raises(ConfigError, match=r"^plant.model: unknown model 'paper-5dof' "
-                                          r"\(allowed: paper-4dof, paper-8dof\)"):
+    with pytest.raises(
+        ConfigError,
+        match=r"^plant.model: unknown model 'paper-5dof' "
+        r"\(allowed: paper-4dof, paper-8dof\)",
+    ):
         uvms.scenarios.load({"plant": {"model": "paper-5dof"}, "controller": {"type": "tdc"}})
     with pytest.raises(ConfigError, match=r"^plant.energy: unknown value 'x'"):
         uvms.scenarios.load("paper-fig10", {"plant.energy": "x"})
@@ -214,11 +231,15 @@ def test_bound_loop_changes_with_the_source_of_a_called_function(monkeypatch):
     import uvms.cache
     import uvms.control.tdc
 
-    system = ClosedLoop(LinearPlant(n=1), TDC(L=0.001, M_bar=((1.0,),), k_D=(1.0,), k_P=(1.0,)),
-                        reference=constant_reference(1, 0.0))
+    system = ClosedLoop(
+        LinearPlant(n=1),
+        TDC(L=0.001, M_bar=((1.0,),), k_D=(1.0,), k_P=(1.0,)),
+        reference=constant_reference(1, 0.0),
+    )
     tdc_file = uvms.control.tdc.__file__
-    assert any(f.endswith("control/tdc.py") for f in
-               compose.dependencies(system.functions()["controller_step"]))
+    assert any(
+        f.endswith("control/tdc.py") for f in compose.dependencies(system.functions()["controller_step"])
+    )
     first = system.compiled().__name__
     monkeypatch.setattr(compose, "_BOUND", {})
     assert system.compiled().__name__ == first  # same sources: the same module
@@ -241,6 +262,9 @@ def test_parts_of_the_wrong_kind_are_refused():
     with pytest.raises(ConfigError, match="is not a sensor part"):
         ClosedLoop(pl, ctrl, sensor=FirstOrderLag(time_constant=(1.0,)))
     with pytest.raises(ConfigError, match="has no gains to tune"):
-        ClosedLoop(pl, TDC(L=0.01, M_bar=((1.0,),), k_D=(1.0,), k_P=(1.0,)),
-                   tuner=FuzzyGainTuner(lam=(1.0,), s_scale=(1.0,), sdot_scale=(1.0,)))
+        ClosedLoop(
+            pl,
+            TDC(L=0.01, M_bar=((1.0,),), k_D=(1.0,), k_P=(1.0,)),
+            tuner=FuzzyGainTuner(lam=(1.0,), s_scale=(1.0,), sdot_scale=(1.0,)),
+        )
     assert math.isfinite(simulate(ClosedLoop(pl, ctrl), 0.05).q[-1, 0])

@@ -32,13 +32,15 @@ def reference_loop(duration: float) -> tuple[np.ndarray, np.ndarray]:
         r = math.pi * (1 - math.exp(-t / 2))
         rd = math.pi / 2 * math.exp(-t / 2)
         rdd = -math.pi / 4 * math.exp(-t / 2)
-        return (np.array([math.sin(t), math.cos(t), r, r]),
-                np.array([math.cos(t), -math.sin(t), rd, rd]),
-                np.array([-math.sin(t), -math.cos(t), rdd, rdd]))
+        return (
+            np.array([math.sin(t), math.cos(t), r, r]),
+            np.array([math.cos(t), -math.sin(t), rd, rd]),
+            np.array([-math.sin(t), -math.cos(t), rdd, rdd]),
+        )
 
     def f(t, y, tau):
-        plant = base.with_params(m_l=20 + 5 * math.cos(t))       # schedule: plant only
-        qd_ = np.full(n, math.sin(8 * math.pi * t))               # Q_d of Eq. 36
+        plant = base.with_params(m_l=20 + 5 * math.cos(t))  # schedule: plant only
+        qd_ = np.full(n, math.sin(8 * math.pi * t))  # Q_d of Eq. 36
         return np.concatenate([y[n:], plant.forward_dynamics(y[:n], y[n:], tau - qd_)])
 
     steps = int(round(duration / L))
@@ -56,16 +58,18 @@ def reference_loop(duration: float) -> tuple[np.ndarray, np.ndarray]:
         s = ed + lam * e + lam**2 / 2 * integ
         sdot = (s - s_prev) / L if k > 0 else np.zeros(n)
         s_prev = s
-        kf = np.array([fis.evaluate(min(1, max(-1, a / tn["s_scale"])),
-                                    min(1, max(-1, b / tn["sdot_scale"])))
-                       for a, b in zip(s, sdot)])
+        kf = np.array(
+            [
+                fis.evaluate(min(1, max(-1, a / tn["s_scale"])), min(1, max(-1, b / tn["sdot_scale"])))
+                for a, b in zip(s, sdot, strict=True)
+            ]
+        )
         if k >= 2:
             qdd_prev = (q - 2 * hist_q[-1] + hist_q[-2]) / L**2
             H = taus[-1] - Mbar @ qdd_prev
         else:
             H = np.zeros(n)
-        tau = H + Mbar @ (qddr + kD * ed + kP * e) + N1 * kf * np.clip(s / phi, -1, 1) \
-            + N2 * kf * s
+        tau = H + Mbar @ (qddr + kD * ed + kP * e) + N1 * kf * np.clip(s / phi, -1, 1) + N2 * kf * s
         hist_q.append(q)
         taus.append(tau)
         if k == steps:
@@ -83,8 +87,7 @@ def reference_loop(duration: float) -> tuple[np.ndarray, np.ndarray]:
 def test_compiled_loop_matches_plain_numpy_loop():
     duration = 0.35  # 50 control periods of 7 ms
     q_ref, tau_ref = reference_loop(duration)
-    res = uvms.run("paper-fig11-calibrated", {"duration": duration,
-                                              "controller.tuner.surface": "exact"})
+    res = uvms.run("paper-fig11-calibrated", {"duration": duration, "controller.tuner.surface": "exact"})
     assert res.q.shape == q_ref.shape
     np.testing.assert_allclose(res.q, q_ref, rtol=0, atol=1e-10)
     np.testing.assert_allclose(res.tau, tau_ref, rtol=1e-9, atol=1e-6)

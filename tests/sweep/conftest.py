@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import pytest
-
 import _sweep_fake_run
+import pytest
 from _sweep_helpers import FAKE_RUN
 
 

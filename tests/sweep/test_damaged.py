@@ -15,8 +15,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-
 from _sweep_helpers import FAKE_LOAD, FAKE_RUN, comparable
+
 from uvms.cli import main
 from uvms.sweep import read_results
 from uvms.sweep.store import SweepStore
@@ -56,7 +56,9 @@ def _damage(path, how: str) -> None:
 
 
 def _snapshot(folder) -> dict[str, str]:
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -115,8 +117,11 @@ def test_resume_sets_a_damaged_part_aside_and_reruns_its_runs(swept, reference, 
 
 def test_several_damaged_parts_and_a_second_damage_of_the_same_name(swept, reference, capsys):
     spec, out = swept
-    for name, how in (("part-00001.parquet", "truncated"), ("part-00003.parquet", "garbage"),
-                      ("part-00004.parquet", "empty")):
+    for name, how in (
+        ("part-00001.parquet", "truncated"),
+        ("part-00003.parquet", "garbage"),
+        ("part-00004.parquet", "empty"),
+    ):
         _damage(out / name, how)
     assert main(["sweep", "report", str(out), "--no-plots"]) == 0
     cap = capsys.readouterr()
@@ -127,7 +132,10 @@ def test_several_damaged_parts_and_a_second_damage_of_the_same_name(swept, refer
     assert main(["sweep", "run", str(spec), "--out", str(out), "--resume", *RUN]) == 0
     lines = capsys.readouterr().err.splitlines()
     assert [line.split(" unreadable part set aside as ")[1].split(" ")[0] for line in lines] == [
-        "part-00001.parquet.damaged-1", "part-00003.parquet.damaged-1", "part-00004.parquet.damaged-1"]
+        "part-00001.parquet.damaged-1",
+        "part-00003.parquet.damaged-1",
+        "part-00004.parquet.damaged-1",
+    ]
     pd.testing.assert_frame_equal(comparable(read_results(out)), comparable(reference[1]))
     # The same part damaged again: the first set-aside copy is kept, the new one gets -2.
     again = out / "part-00003.parquet"  # rewritten by the resume, its first damaged copy kept
@@ -148,8 +156,10 @@ def test_report_with_no_readable_part_is_a_clean_error(swept, capsys):
     assert main(["sweep", "report", str(out), "--no-plots"]) == 2
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 5 and all(line.startswith("uvms: warning: ") for line in lines[:4])
-    assert lines[4] == f"uvms: error: {out}: no readable part (4 unreadable) (allowed: a sweep with at least " \
-                       "one readable part; --resume reruns the runs)"
+    assert (
+        lines[4] == f"uvms: error: {out}: no readable part (4 unreadable) (allowed: a sweep with at least "
+        "one readable part; --resume reruns the runs)"
+    )
     assert _snapshot(out) == before and not (out / "report").exists()
 
 
@@ -170,8 +180,14 @@ MANIFESTS = {
     "empty-object": (b"{}", "not a uvms sweep manifest (format None, expected 'uvms-sweep/1')"),
     "not-json": (b"not json", ":1: not JSON (Expecting value, column 1)"),
     "empty-file": (b"", ":1: not JSON (Expecting value, column 1)"),
-    "not-utf8": (b'{"format": "uvms-sweep/1",\n "spec_digest": "\xff\xfe"}', ":2: not UTF-8 text (byte 0xff at column 18, offset 44)"),
-    "foreign": (b'{"format": "something-else/3", "rows": 12}', "not a uvms sweep manifest (format 'something-else/3'"),
+    "not-utf8": (
+        b'{"format": "uvms-sweep/1",\n "spec_digest": "\xff\xfe"}',
+        ":2: not UTF-8 text (byte 0xff at column 18, offset 44)",
+    ),
+    "foreign": (
+        b'{"format": "something-else/3", "rows": 12}',
+        "not a uvms sweep manifest (format 'something-else/3'",
+    ),
     "mistyped": (None, "damaged sweep manifest ('n_runs' is 'twelve')"),
 }
 
@@ -185,14 +201,18 @@ def test_damaged_manifest_is_a_one_line_error_naming_the_file(swept, capsys, kin
         data = manifest.read_bytes().replace(b'"n_runs": 12', b'"n_runs": "twelve"')
     manifest.write_bytes(data)
     before = _snapshot(out)
-    for argv in (["sweep", "run", str(spec), "--out", str(out), "--resume", *RUN],
-                 ["sweep", "report", str(out), "--no-plots"]):
+    for argv in (
+        ["sweep", "run", str(spec), "--out", str(out), "--resume", *RUN],
+        ["sweep", "report", str(out), "--no-plots"],
+    ):
         assert main(argv) == 2
         cap = capsys.readouterr()
         assert cap.err.count("\n") == 1 and "Traceback" not in cap.err, cap.err
         assert cap.err.startswith(f"uvms: error: {manifest}")
         assert message in cap.err
-        assert cap.err.rstrip().endswith("this folder cannot be resumed: run the sweep again into a new folder")
+        assert cap.err.rstrip().endswith(
+            "this folder cannot be resumed: run the sweep again into a new folder"
+        )
         assert _snapshot(out) == before  # nothing renamed, rewritten or deleted
     # Without --resume the folder is refused as holding a sweep, as before.
     assert main(["sweep", "run", str(spec), "--out", str(out), *RUN]) == 2
@@ -205,15 +225,19 @@ def test_read_results_names_a_damaged_part(swept):
 
     _, out = swept
     _damage(out / "part-00003.parquet", "truncated")
-    with pytest.raises(FileFormatError, match=r"part-00003\.parquet: unreadable sweep part \(not a Parquet file"):
+    with pytest.raises(
+        FileFormatError, match=r"part-00003\.parquet: unreadable sweep part \(not a Parquet file"
+    ):
         read_results(out)
 
 
 def test_real_simulator_sweep_resumes_over_a_truncated_part(tmp_path, capsys):
     """The same with the real closed loop: paper-fig10 shortened to 0.05 s, 4 runs."""
     spec = tmp_path / "real.toml"
-    spec.write_text('base = "paper-fig10"\nseed = 4\n[overrides]\nduration = 0.05\n'
-                    '[random]\nn = 4\n"plant.m_l" = { dist = "uniform", low = 15.0, high = 25.0 }\n')
+    spec.write_text(
+        'base = "paper-fig10"\nseed = 4\n[overrides]\nduration = 0.05\n'
+        '[random]\nn = 4\n"plant.m_l" = { dist = "uniform", low = 15.0, high = 25.0 }\n'
+    )
     run = ["--workers", "1", "--chunk-rows", "2", "--no-progress"]
     ref, out = tmp_path / "ref", tmp_path / "out"
     assert main(["sweep", "run", str(spec), "--out", str(ref), *run]) == 0
@@ -223,7 +247,9 @@ def test_real_simulator_sweep_resumes_over_a_truncated_part(tmp_path, capsys):
     _damage(part, "truncated")
     assert main(["sweep", "run", str(spec), "--out", str(out), "--resume", *run]) == 0
     cap = capsys.readouterr()
-    assert cap.err.startswith(f"uvms: warning: {part}: unreadable part set aside as part-00001.parquet.damaged-1 (")
+    assert cap.err.startswith(
+        f"uvms: warning: {part}: unreadable part set aside as part-00001.parquet.damaged-1 ("
+    )
     assert "4/4 runs" in cap.out
     pd.testing.assert_frame_equal(comparable(read_results(out)), comparable(read_results(ref)))
 

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import _sweep_fake_run
 import numpy as np
 import pandas as pd
 import pytest
-
-import _sweep_fake_run
-import uvms
 from _sweep_helpers import comparable, stability_spec
+
+import uvms
 from uvms.errors import ConfigError
 from uvms.sweep import load_spec, read_results, run_sweep, sweep
 from uvms.sweep.store import SweepStore
@@ -56,14 +56,31 @@ def test_identical_whatever_worker_count_and_batching(tmp_path, fake):
 
 
 def test_errors_are_rows_and_metrics_are_filtered(tmp_path, fake):
-    spec = {"base": "fake", "grid": {"fake.fail": [False, True], "controller.L": [0.01, 0.02]},
-            "metrics": ["rmse_*", "diverged"]}
+    spec = {
+        "base": "fake",
+        "grid": {"fake.fail": [False, True], "controller.L": [0.01, 0.02]},
+        "metrics": ["rmse_*", "diverged"],
+    }
     df = sweep(spec, tmp_path / "out", workers=2, **fake)
     assert list(df["status"]) == ["ok", "ok", "error", "error"]
     assert (df.loc[df["status"] == "error", "message"] == "ValueError: fake failure requested").all()
     assert df.loc[df["status"] == "error", "rmse_x"].isna().all()
-    metric_cols = [c for c in df.columns if c not in
-                   ("run_id", "status", "message", "seed", "attempts", "time", "elapsed", "fake.fail", "controller.L")]
+    metric_cols = [
+        c
+        for c in df.columns
+        if c
+        not in (
+            "run_id",
+            "status",
+            "message",
+            "seed",
+            "attempts",
+            "time",
+            "elapsed",
+            "fake.fail",
+            "controller.L",
+        )
+    ]
     assert sorted(metric_cols) == ["diverged", "rmse_x"]
 
 
@@ -78,9 +95,15 @@ def test_worker_that_dies_once_is_retried(tmp_path, fake):
     # Every other run carries the marker; the first of them to execute finds no marker,
     # creates it and kills its worker process with os._exit.  Run 0 (the probe run in
     # this process) has no marker.
-    spec = {"base": "fake", "seed": 2,
-            "grid": {"controller.L": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "fake.crash_marker": ["", str(marker)]},
-            "random": {"n": 2, "disturbance.amplitude": {"dist": "uniform", "low": 0, "high": 1}}}
+    spec = {
+        "base": "fake",
+        "seed": 2,
+        "grid": {
+            "controller.L": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06],
+            "fake.crash_marker": ["", str(marker)],
+        },
+        "random": {"n": 2, "disturbance.amplitude": {"dist": "uniform", "low": 0, "high": 1}},
+    }
     summary = run_sweep(spec, tmp_path / "out", workers=2, batch_size=2, **fake)
     assert marker.exists()  # a worker really died
     df = read_results(tmp_path / "out")
@@ -90,7 +113,9 @@ def test_worker_that_dies_once_is_retried(tmp_path, fake):
     # Reference: the marker exists from the start, so nothing dies.
     ref = sweep(spec, tmp_path / "ref", workers=2, **fake)
     assert (ref["attempts"] == 1).all()
-    pd.testing.assert_frame_equal(comparable(df).drop(columns="attempts"), comparable(ref).drop(columns="attempts"))
+    pd.testing.assert_frame_equal(
+        comparable(df).drop(columns="attempts"), comparable(ref).drop(columns="attempts")
+    )
 
 
 def test_worker_that_always_dies_becomes_an_error_row(tmp_path, fake):
@@ -100,7 +125,9 @@ def test_worker_that_always_dies_becomes_an_error_row(tmp_path, fake):
     assert summary.counts == {"ok": 3, "error": 3}
     bad = df[df["fake.crash_always"]]
     # Lost once among other runs (not blamed), then twice alone: 1 + (max_retries + 1) attempts.
-    assert (bad["status"] == "error").all() and bad["message"].str.startswith("worker lost in 3 attempts").all()
+    assert (bad["status"] == "error").all() and bad["message"].str.startswith(
+        "worker lost in 3 attempts"
+    ).all()
     assert (bad["attempts"] == 3).all()
     assert (df.loc[~df["fake.crash_always"], "status"] == "ok").all()
 
@@ -128,7 +155,9 @@ def test_python_api_is_uvms_sweep(fake):
 
 
 def test_bad_options_are_one_line_errors(tmp_path, fake):
-    with pytest.raises(ConfigError, match=r"--workers: out of range, got 0 \(allowed: integer in \[1, 1024\]\)"):
+    with pytest.raises(
+        ConfigError, match=r"--workers: out of range, got 0 \(allowed: integer in \[1, 1024\]\)"
+    ):
         sweep(stability_spec(), tmp_path / "o", workers=0, **fake)
     with pytest.raises(ConfigError, match="run_fn: cannot load"):
         sweep(stability_spec(), tmp_path / "o", run_fn="no_such_module:run", loader=_sweep_fake_run.load)
@@ -137,3 +166,16 @@ def test_bad_options_are_one_line_errors(tmp_path, fake):
     (tmp_path / "afile").write_text("x")
     with pytest.raises(ConfigError, match="--out: .* is a file, not a folder"):
         sweep(stability_spec(), tmp_path / "afile", **fake)
+
+
+def test_uvms_sweep_is_one_object_from_the_first_access():
+    """``uvms.sweep`` is callable and has the sub-package's functions, before and after import."""
+    import subprocess
+    import sys
+
+    code = (
+        "import uvms; first = uvms.sweep; f = first.load_spec; "
+        "import uvms.sweep as pkg; print(first is pkg, callable(first), f is pkg.load_spec)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True", "True"]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from _sweep_helpers import comparable
 
 import uvms
-from _sweep_helpers import comparable
 from uvms.errors import ConfigError
 from uvms.sweep import load_spec, sweep
 from uvms.sweep.engine import default_loader

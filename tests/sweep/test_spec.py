@@ -5,11 +5,11 @@ from __future__ import annotations
 import itertools
 import math
 
+import _sweep_fake_run
 import numpy as np
 import pytest
-
-import _sweep_fake_run
 from _sweep_helpers import stability_spec
+
 from uvms.errors import ConfigError, FileFormatError
 from uvms.sweep import load_spec
 
@@ -26,9 +26,17 @@ def _err(spec, loader=None) -> str:
     [
         ({"base": "fake", "gird": {"controller.L": [0.1]}}, "gird: unknown key in sweep spec"),
         ({"grid": {"controller.L": [0.1]}}, "base: missing"),
-        ({"base": "fake", "grid": {"controller.L": {"values": [0.1], "step": 2}}}, "grid.controller.L.step: unknown key"),
-        ({"base": "fake", "random": {"n": 3, "plant.m": {"dist": "uniform", "low": 0, "high": 1, "mean": 2}}},
-         "random.plant.m.mean: unknown key for uniform"),
+        (
+            {"base": "fake", "grid": {"controller.L": {"values": [0.1], "step": 2}}},
+            "grid.controller.L.step: unknown key",
+        ),
+        (
+            {
+                "base": "fake",
+                "random": {"n": 3, "plant.m": {"dist": "uniform", "low": 0, "high": 1, "mean": 2}},
+            },
+            "random.plant.m.mean: unknown key for uniform",
+        ),
         ({"base": "fake", "seed": -1}, "seed: must be a non-negative integer"),
         ({"base": "fake", "metrics": []}, "metrics: must be"),
         ({"base": "fake", "traces": [5]}, "traces[0]: not a run id"),
@@ -64,7 +72,9 @@ def test_bad_sample_counts(n):
 
 
 def test_missing_sample_count():
-    assert _err({"base": "fake", "random": {"plant.m": {"dist": "normal", "mean": 1, "std": 1}}}).startswith("random.n: missing")
+    assert _err({"base": "fake", "random": {"plant.m": {"dist": "normal", "mean": 1, "std": 1}}}).startswith(
+        "random.n: missing"
+    )
 
 
 @pytest.mark.parametrize(
@@ -73,8 +83,14 @@ def test_missing_sample_count():
         ({"controller.L": []}, "grid.controller.L: empty grid"),
         ({}, "grid: empty grid"),
         ({"controller": {}}, "controller: is an empty table"),
-        ({"controller.L": {"linspace": [0.1, 0.2, 0]}}, "grid.controller.L.linspace[2]: must be an integer >= 1"),
-        ({"controller.L": {"logspace": [0.0, 0.2, 3]}}, "grid.controller.L.logspace: start and stop must be > 0"),
+        (
+            {"controller.L": {"linspace": [0.1, 0.2, 0]}},
+            "grid.controller.L.linspace[2]: must be an integer >= 1",
+        ),
+        (
+            {"controller.L": {"logspace": [0.0, 0.2, 3]}},
+            "grid.controller.L.logspace: start and stop must be > 0",
+        ),
         ({"controller.L": {"values": [1], "linspace": [0, 1, 2]}}, "grid.controller.L: needs exactly one of"),
         ({"controller.L": 0.1}, "grid.controller.L: must be a list"),
         ({"controller.M_bar": {"scale": ["big"]}}, "grid.controller.M_bar[0]: must be a finite number"),
@@ -85,8 +101,11 @@ def test_empty_and_malformed_grids(grid, field):
 
 
 def test_same_key_in_grid_and_random_is_refused():
-    spec = {"base": "fake", "grid": {"plant.m": [1.0, 2.0]},
-            "random": {"n": 2, "plant.m": {"dist": "uniform", "low": 1, "high": 2}}}
+    spec = {
+        "base": "fake",
+        "grid": {"plant.m": [1.0, 2.0]},
+        "random": {"n": 2, "plant.m": {"dist": "uniform", "low": 1, "high": 2}},
+    }
     assert "random.plant.m: already varied in grid" in _err(spec)
 
 
@@ -98,19 +117,27 @@ def test_scenario_keys_and_values_are_checked_by_the_loader():
     assert msg.startswith("grid.controller.L[2]: controller.L: must be > 0")
     msg = _err({"base": "fake", "overrides": {"plant.mass": 2.0}}, loader=_sweep_fake_run.load)
     assert msg.startswith("overrides: plant.mass: unknown scenario key")
-    msg = _err({"base": "fake", "random": {"n": 2, "plant.mass": {"dist": "normal", "mean": 1, "std": 1}}},
-               loader=_sweep_fake_run.load)
+    msg = _err(
+        {"base": "fake", "random": {"n": 2, "plant.mass": {"dist": "normal", "mean": 1, "std": 1}}},
+        loader=_sweep_fake_run.load,
+    )
     assert msg.startswith("random.plant.mass.mean: plant.mass: unknown scenario key")
-    msg = _err({"base": "fake", "random": {"n": 2, "controller.L": {"dist": "uniform", "low": -1, "high": 1}}},
-               loader=_sweep_fake_run.load)
+    msg = _err(
+        {"base": "fake", "random": {"n": 2, "controller.L": {"dist": "uniform", "low": -1, "high": 1}}},
+        loader=_sweep_fake_run.load,
+    )
     assert msg.startswith("random.controller.L.low: controller.L: must be > 0")
-    msg = _err({"base": "fake", "random": {"n": 2, "controller.L": {"dist": "choice", "values": [0.1, 0.0]}}},
-               loader=_sweep_fake_run.load)
+    msg = _err(
+        {"base": "fake", "random": {"n": 2, "controller.L": {"dist": "choice", "values": [0.1, 0.0]}}},
+        loader=_sweep_fake_run.load,
+    )
     assert msg.startswith("random.controller.L.values[1]: controller.L: must be > 0")
 
 
 def test_scale_without_a_loader_is_refused():
-    assert "scale needs the base scenario" in _err({"base": "fake", "grid": {"controller.M_bar": {"scale": [1.0]}}})
+    assert "scale needs the base scenario" in _err(
+        {"base": "fake", "grid": {"controller.M_bar": {"scale": [1.0]}}}
+    )
 
 
 def test_toml_file_errors(tmp_path):
@@ -126,24 +153,47 @@ def test_toml_file_errors(tmp_path):
 # ------------------------------------------------------------------ mapping
 def test_nested_and_dotted_toml_keys_are_the_same_spec(tmp_path):
     a = tmp_path / "a.toml"
-    a.write_text('base = "fake"\nseed = 4\n[grid]\n"controller.L" = [0.01, 0.02]\n'
-                 '[random]\nn = 3\n"plant.m" = { dist = "normal", mean = 1.0, std = 0.1 }\n')
+    a.write_text(
+        'base = "fake"\nseed = 4\n[grid]\n"controller.L" = [0.01, 0.02]\n'
+        '[random]\nn = 3\n"plant.m" = { dist = "normal", mean = 1.0, std = 0.1 }\n'
+    )
     b = tmp_path / "b.toml"
-    b.write_text('base = "fake"\nseed = 4\nname = "other name"\n[grid]\ncontroller.L = [0.01, 0.02]\n'
-                 '[random]\nn = 3\nplant.m = { dist = "normal", mean = 1.0, std = 0.1 }\n')
+    b.write_text(
+        'base = "fake"\nseed = 4\nname = "other name"\n[grid]\ncontroller.L = [0.01, 0.02]\n'
+        '[random]\nn = 3\nplant.m = { dist = "normal", mean = 1.0, std = 0.1 }\n'
+    )
     sa, sb = load_spec(a), load_spec(b)
     assert sa.digest() == sb.digest()
     assert [sa.plan(r).overrides for r in range(6)] == [sb.plan(r).overrides for r in range(6)]
-    assert load_spec({**sa.to_dict(), "seed": 5, "random": {"n": 3, "plant.m": {"dist": "normal", "mean": 1.0, "std": 0.1}},
-                      "grid": {"controller.L": [0.01, 0.02]}}).digest() != sa.digest()
+    assert (
+        load_spec(
+            {
+                **sa.to_dict(),
+                "seed": 5,
+                "random": {"n": 3, "plant.m": {"dist": "normal", "mean": 1.0, "std": 0.1}},
+                "grid": {"controller.L": [0.01, 0.02]},
+            }
+        ).digest()
+        != sa.digest()
+    )
 
 
 def test_grid_is_cartesian_in_c_order_times_samples():
-    spec = load_spec({"base": "fake", "grid": {"a.x": [1, 2, 3], "b.y": ["p", "q"], "c.z": {"linspace": [0.0, 1.0, 3]}},
-                      "random": {"n": 2}})
+    spec = load_spec(
+        {
+            "base": "fake",
+            "grid": {"a.x": [1, 2, 3], "b.y": ["p", "q"], "c.z": {"linspace": [0.0, 1.0, 3]}},
+            "random": {"n": 2},
+        }
+    )
     assert spec.n_runs == 3 * 2 * 3 * 2
-    expected = [combo for combo in itertools.product([1, 2, 3], ["p", "q"], [0.0, 0.5, 1.0]) for _ in range(2)]
-    got = [(p.overrides["a.x"], p.overrides["b.y"], p.overrides["c.z"]) for p in map(spec.plan, range(spec.n_runs))]
+    expected = [
+        combo for combo in itertools.product([1, 2, 3], ["p", "q"], [0.0, 0.5, 1.0]) for _ in range(2)
+    ]
+    got = [
+        (p.overrides["a.x"], p.overrides["b.y"], p.overrides["c.z"])
+        for p in map(spec.plan, range(spec.n_runs))
+    ]
     assert got == expected
 
 
@@ -157,8 +207,9 @@ def test_seeds_are_the_spawned_children_of_the_spec_seed():
     seeds = [spec.plan(r).seed for r in range(spec.n_runs)]
     assert len(set(seeds)) == len(seeds)
     # A pure function of (spec, run id): the same whatever order plans are made in.
-    assert [spec.plan(r).overrides for r in reversed(range(spec.n_runs))][::-1] == \
-        [spec.plan(r).overrides for r in range(spec.n_runs)]
+    assert [spec.plan(r).overrides for r in reversed(range(spec.n_runs))][::-1] == [
+        spec.plan(r).overrides for r in range(spec.n_runs)
+    ]
 
 
 def test_a_seed_set_by_the_spec_wins():
@@ -177,13 +228,19 @@ def test_scale_multiplies_the_base_value():
 
 def test_distributions_draw_from_the_stated_laws():
     n = 4000
-    spec = load_spec({"base": "fake", "seed": 1, "random": {
-        "n": n,
-        "u": {"dist": "uniform", "low": 2.0, "high": 5.0},
-        "g": {"dist": "normal", "mean": -1.0, "std": 0.5},
-        "l": {"dist": "log-uniform", "low": 0.01, "high": 100.0},
-        "c": {"dist": "choice", "values": ["a", "b", "c"], "weights": [1, 2, 1]},
-    }})
+    spec = load_spec(
+        {
+            "base": "fake",
+            "seed": 1,
+            "random": {
+                "n": n,
+                "u": {"dist": "uniform", "low": 2.0, "high": 5.0},
+                "g": {"dist": "normal", "mean": -1.0, "std": 0.5},
+                "l": {"dist": "log-uniform", "low": 0.01, "high": 100.0},
+                "c": {"dist": "choice", "values": ["a", "b", "c"], "weights": [1, 2, 1]},
+            },
+        }
+    )
     plans = [spec.plan(r).overrides for r in range(n)]
     u = np.array([p["u"] for p in plans])
     g = np.array([p["g"] for p in plans])

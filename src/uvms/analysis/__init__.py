@@ -3,15 +3,15 @@
 Everything here only *reads* runs: a :class:`uvms.sim.Result` from :func:`uvms.run`,
 or a :class:`~uvms.analysis.io.RunData` read back from a run folder.
 
-- :mod:`uvms.analysis.io` — write a run's ``timeseries.csv``, ``metrics.json`` and
+- ``uvms.analysis.io`` — write a run's ``timeseries.csv``, ``metrics.json`` and
   ``scenario.toml`` (:func:`write_run`) and read them back (:func:`read_run`);
   which coordinates are angles (:func:`is_angular`, from the model registry).
-- :mod:`uvms.analysis.plots` — the panels of the paper's Figs. 9–11 for one run
+- ``uvms.analysis.plots`` — the panels of the paper's Figs. 9–11 for one run
   (:func:`plot_run`) and overlays of several (:func:`plot_compare`).
-- :mod:`uvms.analysis.report` — side-by-side metrics (:func:`metrics_table`),
+- ``uvms.analysis.report`` — side-by-side metrics (:func:`metrics_table`),
   terminal summaries, the time-delay-estimator analysis (:func:`tde_analysis`)
   and the checks of the paper's claims.
-- :mod:`uvms.analysis.reproduce` — ``report.md`` and ``report.html`` of
+- ``uvms.analysis.reproduce`` — ``report.md`` and ``report.html`` of
   ``uvms reproduce`` (:func:`build_report`).
 
 The run metrics themselves are computed by :mod:`uvms.metrics`.  The names below
@@ -30,19 +30,36 @@ from typing import Any
 
 _LAZY = {
     # io: run folders
-    "ResultLike": "io", "RunData": "io", "write_run": "io", "read_run": "io",
-    "write_timeseries": "io", "read_timeseries": "io", "prepare_out_dir": "io",
-    "dumps_toml": "io", "package_versions": "io", "is_angular": "io",
+    "ResultLike": "io",
+    "RunData": "io",
+    "write_run": "io",
+    "read_run": "io",
+    "write_timeseries": "io",
+    "read_timeseries": "io",
+    "prepare_out_dir": "io",
+    "dumps_toml": "io",
+    "package_versions": "io",
+    "is_angular": "io",
     "angular_flags": "io",
     # plots: figures
-    "plot_run": "plots", "plot_compare": "plots", "run_figures": "plots",
-    "save_figure": "plots", "has_fuzzy": "plots",
+    "plot_run": "plots",
+    "plot_compare": "plots",
+    "run_figures": "plots",
+    "save_figure": "plots",
+    "has_fuzzy": "plots",
     # report: tables and analyses
-    "metrics_table": "report", "summary": "report", "status": "report",
-    "tracks": "report", "tde_analysis": "report", "tde_along_run": "report",
-    "m_bar_matrix": "report", "model_for": "report",
+    "metrics_table": "report",
+    "summary": "report",
+    "status": "report",
+    "tracks": "report",
+    "tde_analysis": "report",
+    "tde_along_run": "report",
+    "m_bar_matrix": "report",
+    "model_for": "report",
     # reproduce: the reproduction report
-    "build_report": "reproduce", "REPRODUCE_RUNS": "reproduce", "L_ABLATION": "reproduce",
+    "build_report": "reproduce",
+    "REPRODUCE_RUNS": "reproduce",
+    "L_ABLATION": "reproduce",
     "CLAIMS": "reproduce",
 }
 

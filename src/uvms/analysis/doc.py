@@ -12,8 +12,10 @@ import base64
 import html
 import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 _BOLD = re.compile(r"\*\*(.+?)\*\*")
 _CODE = re.compile(r"`([^`]+)`")
@@ -87,7 +89,7 @@ def markdown_to_html(text: str, shift: int = 0) -> str:
             j = i + 1
             while j < len(lines) and not lines[j].strip().startswith("```"):
                 j += 1
-            out.append("<pre><code>" + html.escape("\n".join(lines[i + 1:j])) + "</code></pre>")
+            out.append("<pre><code>" + html.escape("\n".join(lines[i + 1 : j])) + "</code></pre>")
             i = j + 1
             continue
         m = _HEADING.match(stripped)
@@ -102,10 +104,13 @@ def markdown_to_html(text: str, shift: int = 0) -> str:
                 rows.append(_split_row(lines[i]))
                 i += 1
             body = [r for r in rows[1:] if not all(set(c) <= set("-: ") for c in r)]
-            out.append("<table><thead><tr>" + "".join(f"<th>{_inline_html(c)}</th>" for c in rows[0])
-                       + "</tr></thead><tbody>"
-                       + "".join("<tr>" + "".join(f"<td>{_inline_html(c)}</td>" for c in r) + "</tr>"
-                                 for r in body) + "</tbody></table>")
+            out.append(
+                "<table><thead><tr>"
+                + "".join(f"<th>{_inline_html(c)}</th>" for c in rows[0])
+                + "</tr></thead><tbody>"
+                + "".join("<tr>" + "".join(f"<td>{_inline_html(c)}</td>" for c in r) + "</tr>" for r in body)
+                + "</tbody></table>"
+            )
             continue
         elif re.match(r"^([-*]|\d+\.)\s+", stripped):
             flush()
@@ -145,7 +150,7 @@ class Document:
     """
 
     title: str
-    blocks: list[tuple[str, object]] = field(default_factory=list)
+    blocks: list[tuple[str, Any]] = field(default_factory=list)  # data's shape depends on the kind
 
     def heading(self, text: str, level: int = 2) -> None:
         """Append a heading of ``level`` (2 = section)."""
@@ -160,7 +165,7 @@ class Document:
         if items:
             self.blocks.append(("bullets", list(items)))
 
-    def table(self, header: list[str], rows: list[list[object]]) -> None:
+    def table(self, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
         """Append a table (cells are converted with ``str``)."""
         self.blocks.append(("table", (list(header), [list(r) for r in rows])))
 
@@ -228,9 +233,14 @@ class Document:
         -------
         str
         """
-        out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-               f"<title>{html.escape(self.title)}</title>", f"<style>{_CSS}</style>",
-               "</head><body>", f"<h1>{_inline_html(self.title)}</h1>"]
+        out = [
+            "<!DOCTYPE html>",
+            '<html lang="en"><head><meta charset="utf-8">',
+            f"<title>{html.escape(self.title)}</title>",
+            f"<style>{_CSS}</style>",
+            "</head><body>",
+            f"<h1>{_inline_html(self.title)}</h1>",
+        ]
         for kind, data in self.blocks:
             if kind == "heading":
                 level, text = data
@@ -241,20 +251,23 @@ class Document:
                 out.append("<ul>" + "".join(f"<li>{_inline_html(i)}</li>" for i in data) + "</ul>")
             elif kind == "table":
                 header, rows = data
-                out.append("<table><thead><tr>"
-                           + "".join(f"<th>{_inline_html(str(h))}</th>" for h in header)
-                           + "</tr></thead><tbody>")
+                out.append(
+                    "<table><thead><tr>"
+                    + "".join(f"<th>{_inline_html(str(h))}</th>" for h in header)
+                    + "</tr></thead><tbody>"
+                )
                 for r in rows:
-                    out.append("<tr>" + "".join(f"<td>{_inline_html(str(c))}</td>" for c in r)
-                               + "</tr>")
+                    out.append("<tr>" + "".join(f"<td>{_inline_html(str(c))}</td>" for c in r) + "</tr>")
                 out.append("</tbody></table>")
             elif kind == "markdown":
                 out.append(markdown_to_html(*data))
             elif kind == "figure":
                 path, caption = data
                 b64 = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-                out.append(f'<figure><img alt="{html.escape(caption)}" '
-                           f'src="data:image/png;base64,{b64}">'
-                           f"<figcaption>{_inline_html(caption)}</figcaption></figure>")
+                out.append(
+                    f'<figure><img alt="{html.escape(caption)}" '
+                    f'src="data:image/png;base64,{b64}">'
+                    f"<figcaption>{_inline_html(caption)}</figcaption></figure>"
+                )
         out.append("</body></html>")
         return "\n".join(out) + "\n"

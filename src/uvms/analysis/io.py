@@ -1,6 +1,6 @@
 """Run output files: write a :class:`~uvms.sim.Result` to a folder and read it back.
 
-A run folder holds three files (and the figures, written by :mod:`uvms.analysis.plots`):
+A run folder holds three files (and the figures, written by ``uvms.analysis.plots``):
 
 ``timeseries.csv``
     One row per recorded sample; columns ``t``, then ``q_<dof>``, ``q_ref_<dof>``,
@@ -38,15 +38,18 @@ from typing import Any, Protocol
 import numpy as np
 
 from uvms.errors import ConfigError, FileFormatError
-from uvms.fileio import atomic_path, write_bytes_atomic, write_text_atomic  # noqa: F401
+
+# re-exported: uvms.analysis and uvms.cli import them from here
+from uvms.fileio import atomic_path as atomic_path
+from uvms.fileio import write_bytes_atomic as write_bytes_atomic
+from uvms.fileio import write_text_atomic as write_text_atomic
 
 TIMESERIES = "timeseries.csv"
 METRICS = "metrics.json"
 SCENARIO = "scenario.toml"
 
 #: Column groups of ``timeseries.csv``, in file order, as (prefix, attribute).
-COLUMN_GROUPS = (("q_", "q"), ("q_ref_", "q_ref"), ("e_", "e"), ("tau_", "tau"),
-                 ("kfuzz_", "k_fuzz"))
+COLUMN_GROUPS = (("q_", "q"), ("q_ref_", "q_ref"), ("e_", "e"), ("tau_", "tau"), ("kfuzz_", "k_fuzz"))
 
 
 class ResultLike(Protocol):
@@ -66,8 +69,8 @@ class ResultLike(Protocol):
     q_ref: np.ndarray
     tau: np.ndarray
     k_fuzz: np.ndarray
-    metrics: dict
-    scenario: dict
+    metrics: dict[str, Any]
+    scenario: dict[str, Any]
     diverged: bool
     diverged_at: float | None
     message: str
@@ -102,15 +105,16 @@ class RunData:
     q_ref: np.ndarray
     tau: np.ndarray
     k_fuzz: np.ndarray
-    metrics: dict = field(default_factory=dict)
-    scenario: dict = field(default_factory=dict)
-    versions: dict = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+    scenario: dict[str, Any] = field(default_factory=dict)
+    versions: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
 
     @property
     def e(self) -> np.ndarray:
         """Tracking error ``q_ref - q`` (Eq. 19)."""
-        return self.q_ref - self.q
+        e: np.ndarray = self.q_ref - self.q
+        return e
 
     @property
     def diverged(self) -> bool:
@@ -224,8 +228,7 @@ def prepare_out_dir(out_dir: str | os.PathLike[str], option: str = "--out") -> P
 
 # --------------------------------------------------------------------------- TOML writer
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
-            "\r": "\\r"}
+_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
 
 
 def _toml_key(key: object) -> str:
@@ -266,11 +269,15 @@ def _toml_value(value: Any, where: str) -> str:
         items = [_toml_value(v, f"{where}[{i}]") for i, v in enumerate(value) if v is not None]
         return "[" + ", ".join(items) + "]"
     if isinstance(value, Mapping):
-        items = [f"{_toml_key(k)} = {_toml_value(v, f'{where}.{k}')}"
-                 for k, v in value.items() if v is not None]
+        items = [
+            f"{_toml_key(k)} = {_toml_value(v, f'{where}.{k}')}" for k, v in value.items() if v is not None
+        ]
         return "{ " + ", ".join(items) + " }" if items else "{}"
-    raise ConfigError(where, f"cannot be written to TOML (type {type(value).__name__})",
-                      "str, int, float, bool, lists and tables")
+    raise ConfigError(
+        where,
+        f"cannot be written to TOML (type {type(value).__name__})",
+        "str, int, float, bool, lists and tables",
+    )
 
 
 def dumps_toml(data: Mapping[str, Any]) -> str:
@@ -288,7 +295,7 @@ def dumps_toml(data: Mapping[str, Any]) -> str:
     Returns
     -------
     str
-        TOML text that :func:`tomllib.loads` reads back to the same values.
+        TOML text that ``tomllib.loads`` reads back to the same values.
     """
     lines: list[str] = []
 
@@ -342,8 +349,12 @@ def _columns(result: ResultLike) -> tuple[list[str], np.ndarray]:
     t = np.asarray(result.t, dtype=np.float64)
     k = t.shape[0]
     n = len(names)
-    blocks = {"q": result.q, "q_ref": result.q_ref, "tau": result.tau,
-              "k_fuzz": getattr(result, "k_fuzz", None)}
+    blocks = {
+        "q": result.q,
+        "q_ref": result.q_ref,
+        "tau": result.tau,
+        "k_fuzz": getattr(result, "k_fuzz", None),
+    }
     arrays: dict[str, np.ndarray] = {}
     for attr, value in blocks.items():
         if value is None:
@@ -455,7 +466,7 @@ def read_timeseries(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], dict
     n = len(names)
     cols = {"t": table[:, 0]}
     for g, (_, attr) in enumerate(COLUMN_GROUPS):
-        cols[attr] = table[:, 1 + g * n: 1 + (g + 1) * n]
+        cols[attr] = table[:, 1 + g * n : 1 + (g + 1) * n]
     return names, cols
 
 
@@ -490,6 +501,15 @@ def read_run(run_dir: str | os.PathLike[str]) -> RunData:
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(str(folder / SCENARIO), None, str(exc)) from None
     versions = scenario.pop("versions", {})
-    return RunData(names=names, t=cols["t"], q=cols["q"], q_ref=cols["q_ref"], tau=cols["tau"],
-                   k_fuzz=cols["k_fuzz"], metrics=metrics, scenario=scenario, versions=versions,
-                   path=folder)
+    return RunData(
+        names=names,
+        t=cols["t"],
+        q=cols["q"],
+        q_ref=cols["q_ref"],
+        tau=cols["tau"],
+        k_fuzz=cols["k_fuzz"],
+        metrics=metrics,
+        scenario=scenario,
+        versions=versions,
+        path=folder,
+    )

@@ -19,15 +19,16 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
-
-matplotlib.use("Agg", force=False)  # harmless if a caller already chose a backend
-
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 from uvms.analysis.io import ResultLike, angular_flags, atomic_path  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 #: Panels of the paper's figures: (file stem, letter, title, y-label kind).
 PANELS = (
@@ -77,19 +78,26 @@ def _series(result: ResultLike, kind: str) -> np.ndarray:
     if kind == "q":
         return np.asarray(result.q)
     if kind == "e":
-        return np.asarray(result.q_ref) - np.asarray(result.q)
+        e: np.ndarray = np.asarray(result.q_ref) - np.asarray(result.q)
+        return e
     if kind == "tau":
         return np.asarray(result.tau)
     return np.asarray(result.k_fuzz)
 
 
-def _new_figure(n: int, letter: str, title: str, suptitle: str) -> tuple[Figure, list]:
+def _new_figure(n: int, letter: str, title: str, suptitle: str) -> tuple[Figure, list[Axes]]:
     rows, cols = _grid(n)
     height = 2.6 * rows + 0.6
     fig = Figure(figsize=(5.0 * cols, height))
     # A fixed layout: Matplotlib's constrained layout doubles the time to save a figure.
-    fig.subplots_adjust(left=0.09 if cols == 2 else 0.14, right=0.98, bottom=0.5 / height * 1.1,
-                        top=1.0 - 0.55 / height, hspace=0.55, wspace=0.28)
+    fig.subplots_adjust(
+        left=0.09 if cols == 2 else 0.14,
+        right=0.98,
+        bottom=0.5 / height * 1.1,
+        top=1.0 - 0.55 / height,
+        hspace=0.55,
+        wspace=0.28,
+    )
     axes = fig.subplots(rows, cols, squeeze=False).ravel().tolist()
     for ax in axes[n:]:
         ax.set_visible(False)
@@ -97,16 +105,23 @@ def _new_figure(n: int, letter: str, title: str, suptitle: str) -> tuple[Figure,
     return fig, axes[:n]
 
 
-def _mark_events(ax, result: ResultLike) -> None:
+def _mark_events(ax: Axes, result: ResultLike) -> None:
     transient = (getattr(result, "metrics", None) or {}).get("transient")
     if transient:
         ax.axvspan(0.0, float(transient), color="0.92", zorder=0, lw=0)
     at = getattr(result, "diverged_at", None)
     if at is not None and np.isfinite(at):
         ax.axvline(float(at), color="tab:red", ls=":", lw=1.2)
-        ax.annotate(f"diverged at t={float(at):.3g} s", xy=(float(at), 0.5),
-                    xycoords=("data", "axes fraction"), rotation=90, va="center",
-                    ha="right", fontsize=7, color="tab:red")
+        ax.annotate(
+            f"diverged at t={float(at):.3g} s",
+            xy=(float(at), 0.5),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            va="center",
+            ha="right",
+            fontsize=7,
+            color="tab:red",
+        )
 
 
 def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:
@@ -132,7 +147,7 @@ def save_figure(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str
         # Fixed metadata keeps reruns byte-identical (no creation date in the files).
         meta = {"Date": None} if fmt == "svg" else {"Software": None}
         # zlib level 3 instead of 6: a third of the PNG time for files ~10 % larger.
-        extra = {"pil_kwargs": {"compress_level": 3}} if fmt == "png" else {}
+        extra: dict[str, Any] = {"pil_kwargs": {"compress_level": 3}} if fmt == "png" else {}
         # A fixed hash salt makes the SVG element ids reproducible too.
         with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "uvms"}):
             fig.savefig(tmp, format=fmt, dpi=110, metadata=meta, **extra)
@@ -166,7 +181,7 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
         fig, axes = _new_figure(len(names), letter, ptitle, title)
         data = _series(result, kind)
         ref = np.asarray(result.q_ref)
-        for i, (ax, name) in enumerate(zip(axes, names)):
+        for i, (ax, name) in enumerate(zip(axes, names, strict=False)):
             _mark_events(ax, result)
             if kind == "q":
                 ax.plot(t, ref[:, i], color="k", ls="--", lw=1.0, label="reference")
@@ -180,14 +195,16 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
             ax.set_ylabel(_ylabel(kind, angular[i]))
             ax.grid(True, lw=0.3)
         if kind == "q":  # one legend for the figure, in the title row, off the data
-            fig.legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7,
-                       ncol=2, frameon=False)
+            fig.legend(
+                *axes[0].get_legend_handles_labels(), loc="upper right", fontsize=7, ncol=2, frameon=False
+            )
         figs[stem] = fig
     return figs
 
 
-def plot_run(result: ResultLike, out_dir: str | os.PathLike[str], title: str = "",
-             formats: Sequence[str] = FORMATS) -> list[Path]:
+def plot_run(
+    result: ResultLike, out_dir: str | os.PathLike[str], title: str = "", formats: Sequence[str] = FORMATS
+) -> list[Path]:
     """Write the paper-style figures of one run into ``out_dir``.
 
     Parameters
@@ -215,8 +232,12 @@ def plot_run(result: ResultLike, out_dir: str | os.PathLike[str], title: str = "
     return written
 
 
-def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
-                 out_dir: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:
+def plot_compare(
+    results: Sequence[ResultLike],
+    labels: Sequence[str],
+    out_dir: str | os.PathLike[str],
+    formats: Sequence[str] = FORMATS,
+) -> list[Path]:
     """Overlay several runs in the paper's layout: ``compare_tracking.*`` etc.
 
     Runs must share the degree-of-freedom names.  The reference of the first run is drawn
@@ -247,16 +268,18 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
     written: list[Path] = []
     colors = [f"C{i % 10}" for i in range(len(results))]
     for stem, letter, ptitle, kind in PANELS:
-        members = [(r, lab, c) for r, lab, c in zip(results, labels, colors)
-                   if kind != "k" or has_fuzzy(r)]
+        members = [
+            (r, lab, c)
+            for r, lab, c in zip(results, labels, colors, strict=True)
+            if kind != "k" or has_fuzzy(r)
+        ]
         if not members:
             continue
         fig, axes = _new_figure(len(names), letter, ptitle, "comparison")
-        for i, (ax, name) in enumerate(zip(axes, names)):
+        for i, (ax, name) in enumerate(zip(axes, names, strict=False)):
             if kind == "q":
                 r0 = results[0]
-                ax.plot(r0.t, np.asarray(r0.q_ref)[:, i], color="k", ls="--", lw=1.0,
-                        label="reference")
+                ax.plot(r0.t, np.asarray(r0.q_ref)[:, i], color="k", ls="--", lw=1.0, label="reference")
             for r, lab, c in members:
                 data = _series(r, kind)
                 ax.plot(r.t, data[:, i], color=c, lw=1.0, label=lab)
@@ -271,7 +294,12 @@ def plot_compare(results: Sequence[ResultLike], labels: Sequence[str],
             ax.grid(True, lw=0.3)
         # Run labels can be long: the legend goes under the sub-plots, in its own strip.
         fig.subplots_adjust(bottom=fig.subplotpars.bottom + 0.07)
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", fontsize=7,
-                   ncol=min(4, len(members) + (kind == "q")), frameon=False)
+        fig.legend(
+            *axes[0].get_legend_handles_labels(),
+            loc="lower center",
+            fontsize=7,
+            ncol=min(4, len(members) + (kind == "q")),
+            frameon=False,
+        )
         written += save_figure(fig, out / f"compare_{stem}", formats)
     return written

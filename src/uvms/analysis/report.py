@@ -11,20 +11,30 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uvms.analysis.io import ResultLike, is_angular
 from uvms.errors import ConfigError
 
+if TYPE_CHECKING:
+    from uvms.model import Model
+
 #: Our reading of "acceptable precision" (the paper gives no number): RMSE of the
 #: tracking error after the transient, per kind of coordinate.
 ACCEPTABLE_RMSE = {"linear": 0.05, "angular": 0.05}  # [m], [rad]
 
 #: Metric rows of the side-by-side table, per degree of freedom.
-TABLE_METRICS = ("rmse", "rmse_after_transient", "max_abs_error_after_transient", "iae",
-                 "energy", "total_variation", "settling_time")
+TABLE_METRICS = (
+    "rmse",
+    "rmse_after_transient",
+    "max_abs_error_after_transient",
+    "iae",
+    "energy",
+    "total_variation",
+    "settling_time",
+)
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -169,8 +179,9 @@ def variation_rate(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
 
 
 # --------------------------------------------------------------------------- text tables
-def metrics_table(results: Sequence[ResultLike], labels: Sequence[str],
-                  keys: Sequence[str] = TABLE_METRICS) -> str:
+def metrics_table(
+    results: Sequence[ResultLike], labels: Sequence[str], keys: Sequence[str] = TABLE_METRICS
+) -> str:
     """A side-by-side plain-text table of per-dof metrics, one column per run.
 
     Parameters
@@ -195,9 +206,13 @@ def metrics_table(results: Sequence[ResultLike], labels: Sequence[str],
             rows.append([f"{key}_{dof}"] + [fmt(dof_metric(r, dof, key)) for r in results])
     header = ["metric"] + list(labels)
     widths = [max(len(str(row[i])) for row in rows + [header]) for i in range(len(header))]
-    lines = ["  ".join(str(c).ljust(w) if i == 0 else str(c).rjust(w)
-                       for i, (c, w) in enumerate(zip(row, widths)))
-             for row in [header] + rows]
+    lines = [
+        "  ".join(
+            str(c).ljust(w) if i == 0 else str(c).rjust(w)
+            for i, (c, w) in enumerate(zip(row, widths, strict=True))
+        )
+        for row in [header] + rows
+    ]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
 
@@ -225,10 +240,12 @@ def summary(result: ResultLike, label: str = "") -> str:
     after = f" (after {fmt(transient)} s)" if transient is not None else ""
     lines.append(f"  {'dof':<8}{'rmse':>12}{'rmse' + after:>24}{'max|e|' + after:>26}{'energy':>12}")
     for dof in result.names:
-        lines.append(f"  {dof:<8}{fmt(dof_metric(result, dof, 'rmse')):>12}"
-                     f"{fmt(dof_metric(result, dof, 'rmse_after_transient')):>24}"
-                     f"{fmt(dof_metric(result, dof, 'max_abs_error_after_transient')):>26}"
-                     f"{fmt(dof_metric(result, dof, 'energy')):>12}")
+        lines.append(
+            f"  {dof:<8}{fmt(dof_metric(result, dof, 'rmse')):>12}"
+            f"{fmt(dof_metric(result, dof, 'rmse_after_transient')):>24}"
+            f"{fmt(dof_metric(result, dof, 'max_abs_error_after_transient')):>26}"
+            f"{fmt(dof_metric(result, dof, 'energy')):>12}"
+        )
     return "\n".join(lines)
 
 
@@ -263,7 +280,7 @@ def m_bar_matrix(value: Any, n: int) -> np.ndarray | None:
     return None
 
 
-def model_for(scenario: Mapping[str, Any]):
+def model_for(scenario: Mapping[str, Any]) -> Model:
     """Build the plant model a scenario describes (without its time schedules).
 
     The registry's construction (:meth:`uvms.model.ModelEntry.build`), the one the
@@ -334,7 +351,10 @@ def tde_analysis(M: np.ndarray, M_bar: np.ndarray, L: float) -> dict[str, Any]:
         mod = np.abs(lam)
         eig_tau = np.where((mod < 1.0) & (mod > 0.0), -L / np.log(mod), np.where(mod == 0.0, 0.0, np.inf))
     return {
-        "ratio": ratio, "factor": factor, "tau": tau, "tau_approx": tau_approx,
+        "ratio": ratio,
+        "factor": factor,
+        "tau": tau,
+        "tau_approx": tau_approx,
         "spectral_radius": float(np.max(np.abs(lam))),
         "eig_tau": np.sort(eig_tau)[::-1],
         "norm2": float(np.linalg.norm(A, 2)),
@@ -342,7 +362,9 @@ def tde_analysis(M: np.ndarray, M_bar: np.ndarray, L: float) -> dict[str, Any]:
     }
 
 
-def tde_along_run(model, result: ResultLike, M_bar: np.ndarray, samples: int = 200) -> dict[str, float]:
+def tde_along_run(
+    model: Model, result: ResultLike, M_bar: np.ndarray, samples: int = 200
+) -> dict[str, float]:
     """Extremes of the TDE criteria over the states a run visited.
 
     Parameters
@@ -435,14 +457,14 @@ def tracks(result: ResultLike) -> tuple[bool, list[str]]:
         value = dof_metric(result, dof, "rmse_after_transient")
         limit = threshold(dof, result)
         if value is None or not math.isfinite(float(value)) or float(value) > limit:
-            bad.append(f"{dof} RMSE after transient {fmt(value)} {unit(dof, result)}"
-                       f" > {fmt(limit)}")
+            bad.append(f"{dof} RMSE after transient {fmt(value)} {unit(dof, result)} > {fmt(limit)}")
     return not bad, bad
 
 
 def _rmse_phrase(result: ResultLike) -> str:
-    return ", ".join(f"{d} {fmt(dof_metric(result, d, 'rmse_after_transient'), 3)} {unit(d, result)}"
-                     for d in result.names)
+    return ", ".join(
+        f"{d} {fmt(dof_metric(result, d, 'rmse_after_transient'), 3)} {unit(d, result)}" for d in result.names
+    )
 
 
 def _transient(result: ResultLike) -> float:
@@ -457,7 +479,8 @@ def _t_end(result: ResultLike) -> float:
 
 def _error(result: ResultLike, dof: str) -> np.ndarray:
     i = list(result.names).index(dof)
-    return np.asarray(result.q_ref)[:, i] - np.asarray(result.q)[:, i]
+    e: np.ndarray = np.asarray(result.q_ref)[:, i] - np.asarray(result.q)[:, i]
+    return e
 
 
 def _verdict(parts: Sequence[bool]) -> str:
@@ -476,7 +499,7 @@ def _poles(kd: Any, kp: Any, n: int) -> list[tuple[float, float]] | None:
     except (TypeError, ValueError):
         return None
     out = []
-    for a, b in zip(kd_v, kp_v):
+    for a, b in zip(kd_v, kp_v, strict=True):
         r = np.roots([1.0, a, b]).real
         out.append((float(np.max(r)), float(np.min(r))))
     return out
@@ -492,24 +515,31 @@ def claim_smc(r: ResultLike) -> tuple[list[str], str]:
         The SMC run (``paper-fig9-smc``).
     """
     ok, bad = tracks(r)
-    measured = [f"Status: {status(r)}. RMSE after the {fmt(_transient(r))} s transient: "
-                f"{_rmse_phrase(r)}."]
+    measured = [f"Status: {status(r)}. RMSE after the {fmt(_transient(r))} s transient: {_rmse_phrase(r)}."]
     parts = [not ok]
-    measured.append("Cannot track (some dof misses our precision): "
-                    + ("yes — " + "; ".join(bad) if not ok else "no, every dof tracks") + ".")
+    measured.append(
+        "Cannot track (some dof misses our precision): "
+        + ("yes — " + "; ".join(bad) if not ok else "no, every dof tracks")
+        + "."
+    )
     t = np.asarray(r.t)
     end = _t_end(r)
     if "pitch" in r.names:
         e = _error(r, "pitch")
         in_win, after = window_max_abs(t, e, 2.0, 5.0), window_max_abs(t, e, 5.0, end)
-        temporary = (math.isfinite(in_win) and in_win > threshold("pitch", r)
-                     and (not math.isfinite(after) or after < in_win)
-                     and not (r.diverged and (r.diverged_at or 0) > 5.0))
+        temporary = (
+            math.isfinite(in_win)
+            and in_win > threshold("pitch", r)
+            and (not math.isfinite(after) or after < in_win)
+            and not (r.diverged and (r.diverged_at or 0) > 5.0)
+        )
         parts.append(bool(temporary))
         u = unit("pitch", r)
-        measured.append(f"Pitch: max |e| {fmt(in_win, 3)} {u} on [2, 5] s, {fmt(after, 3)} {u} "
-                        f"after 5 s — a temporary excursion between 2 and 5 s: "
-                        f"{'yes' if temporary else 'no'}.")
+        measured.append(
+            f"Pitch: max |e| {fmt(in_win, 3)} {u} on [2, 5] s, {fmt(after, 3)} {u} "
+            f"after 5 s — a temporary excursion between 2 and 5 s: "
+            f"{'yes' if temporary else 'no'}."
+        )
     if "joint" in r.names:
         e = _error(r, "joint")
         at3 = window_max_abs(t, e, 2.95, 3.05)
@@ -517,8 +547,10 @@ def claim_smc(r: ResultLike) -> tuple[list[str], str]:
         leaves = math.isfinite(after3) and after3 > threshold("joint", r) and after3 > 1.5 * at3
         parts.append(bool(leaves))
         u = unit("joint", r)
-        measured.append(f"Joint: |e| {fmt(at3, 3)} {u} near t = 3 s, max {fmt(after3, 3)} {u} "
-                        f"after 3 s — leaves its reference after 3 s: {'yes' if leaves else 'no'}.")
+        measured.append(
+            f"Joint: |e| {fmt(at3, 3)} {u} near t = 3 s, max {fmt(after3, 3)} {u} "
+            f"after 3 s — leaves its reference after 3 s: {'yes' if leaves else 'no'}."
+        )
     return measured, _verdict(parts)
 
 
@@ -534,11 +566,14 @@ def claim_tracks(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str], str
     for name, r in runs:
         ok, bad = tracks(r)
         parts.append(ok)
-        measured.append(f"`{name}`: {status(r)}; RMSE after transient {_rmse_phrase(r)} — "
-                        + ("tracks all references" if ok else "does not: " + "; ".join(bad)) + ".")
+        measured.append(
+            f"`{name}`: {status(r)}; RMSE after transient {_rmse_phrase(r)} — "
+            + ("tracks all references" if ok else "does not: " + "; ".join(bad))
+            + "."
+        )
     verdict = {True: "reproduced", False: "not reproduced"}
     if len(runs) > 1 and any(parts) and not all(parts):
-        labels = [f"{'yes' if p else 'no'} for `{n}`" for (n, _), p in zip(runs, parts)]
+        labels = [f"{'yes' if p else 'no'} for `{n}`" for (n, _), p in zip(runs, parts, strict=True)]
         return measured, "reproduced only by some runs: " + ", ".join(labels)
     return measured, verdict[bool(parts) and all(parts)]
 
@@ -559,8 +594,9 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
         t = np.asarray(r.t)
         t0, end = _transient(r), _t_end(r)
         if getattr(r, "diverged", False):
-            measured.append(f"`{name}`: {status(r)}, so its late fluctuations are those of the "
-                            "divergence; not compared.")
+            measured.append(
+                f"`{name}`: {status(r)}, so its late fluctuations are those of the divergence; not compared."
+            )
             continue
         if t0 <= 0 or t0 >= end:
             measured.append(f"`{name}`: no transient window to compare ({fmt(t0)} s).")
@@ -578,15 +614,19 @@ def claim_fluctuations(runs: Sequence[tuple[str, ResultLike]]) -> tuple[list[str
             measured.append(f"`{name}`: no finite τ or k_fuzz to compare.")
             continue
         parts.append(all(v > 1.0 for v in ratios.values()))
-        text = (f"`{name}`: variation per second during the first {fmt(t0)} s over after it "
-                "(median over dofs): " + ", ".join(f"{k} {fmt(v, 3)}×" for k, v in ratios.items()))
+        text = (
+            f"`{name}`: variation per second during the first {fmt(t0)} s over after it "
+            "(median over dofs): " + ", ".join(f"{k} {fmt(v, 3)}×" for k, v in ratios.items())
+        )
         k = np.asarray(r.k_fuzz)
         early_k = k[(t < t0)]
         late_k = k[(t >= t0)]
         if np.isfinite(early_k).any() and np.isfinite(late_k).any():
-            text += (f"; k_fuzz spans [{fmt(np.nanmin(early_k), 3)}, {fmt(np.nanmax(early_k), 3)}]"
-                     f" during the transient and [{fmt(np.nanmin(late_k), 3)}, "
-                     f"{fmt(np.nanmax(late_k), 3)}] after it")
+            text += (
+                f"; k_fuzz spans [{fmt(np.nanmin(early_k), 3)}, {fmt(np.nanmax(early_k), 3)}]"
+                f" during the transient and [{fmt(np.nanmin(late_k), 3)}, "
+                f"{fmt(np.nanmax(late_k), 3)}] after it"
+            )
         measured.append(text + ".")
     return measured, _verdict(parts) if parts else "not measured"
 
@@ -611,10 +651,9 @@ def claim_slower(pairs: Sequence[tuple[str, ResultLike, str, ResultLike]]) -> tu
     measured, parts = [], []
     for n1, r1, n7, r7 in pairs:
         if getattr(r1, "diverged", False) or getattr(r7, "diverged", False):
-            measured.append(f"`{n1}` vs `{n7}`: {status(r1)} / {status(r7)}, so no speed "
-                            "comparison.")
+            measured.append(f"`{n1}` vs `{n7}`: {status(r1)} / {status(r7)}, so no speed comparison.")
             continue
-        slower, cells = [], []
+        slower, cells, which = [], [], []
         for dof in r1.names:
             a, b = (dof_metric(r, dof, "settling_time") for r in (r1, r7))
             a = math.inf if a is None or not math.isfinite(float(a)) else float(a)
@@ -623,11 +662,16 @@ def claim_slower(pairs: Sequence[tuple[str, ResultLike, str, ResultLike]]) -> tu
                 cells.append(f"{dof} never settles in either")
                 continue
             slower.append(b > a)
+            if b > a:
+                which.append(dof)
             cells.append(f"{dof} {fmt(a, 3)} → {fmt(b, 3)} s")
         parts += slower
-        which = [d for d, sl in zip(r1.names, slower) if sl]
-        measured.append(f"`{n1}` (L = {fmt(_get(r1.scenario, 'controller.L'))} s) → `{n7}` "
-                        f"(L = {fmt(_get(r7.scenario, 'controller.L'))} s), settling time: "
-                        + ", ".join(cells) + " — slower at the larger L on "
-                        + (", ".join(which) if which else "no coordinate") + ".")
+        measured.append(
+            f"`{n1}` (L = {fmt(_get(r1.scenario, 'controller.L'))} s) → `{n7}` "
+            f"(L = {fmt(_get(r7.scenario, 'controller.L'))} s), settling time: "
+            + ", ".join(cells)
+            + " — slower at the larger L on "
+            + (", ".join(which) if which else "no coordinate")
+            + "."
+        )
     return measured, _verdict(parts) if parts else "not measured"

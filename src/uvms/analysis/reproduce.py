@@ -11,7 +11,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,8 +38,14 @@ from uvms.analysis.report import (
 )
 
 #: Shipped scenarios that ``uvms reproduce`` runs, in report order.
-REPRODUCE_RUNS = ("paper-fig9-smc", "paper-tdc", "paper-fig10", "paper-fig10-calibrated",
-                  "paper-fig11", "paper-fig11-calibrated")
+REPRODUCE_RUNS = (
+    "paper-fig9-smc",
+    "paper-tdc",
+    "paper-fig10",
+    "paper-fig10-calibrated",
+    "paper-fig11",
+    "paper-fig11-calibrated",
+)
 
 #: Extra run of ``uvms reproduce`` that isolates the effect of L: (run name, scenario,
 #: overrides) — the calibrated Fig. 10 set (no disturbance) at Fig. 11's sample time.
@@ -47,18 +53,29 @@ L_ABLATION = ("paper-fig10-calibrated-L0.007", "paper-fig10-calibrated", ["contr
 
 #: The paper's claims, quoted from READING.md §1 (last paragraph), with the runs that test them.
 CLAIMS = (
-    ("C1", "Fig. 9", "The SMC with saturation cannot track: pitch diverges temporarily between "
-     "2 and 5 s and the joint leaves its reference after 3 s."),
-    ("C2", "Fig. 10", "The proposed controller tracks all four references \"with acceptable "
-     "precision\" (L = 0.001 s, no disturbance)."),
+    (
+        "C1",
+        "Fig. 9",
+        "The SMC with saturation cannot track: pitch diverges temporarily between "
+        "2 and 5 s and the joint leaves its reference after 3 s.",
+    ),
+    (
+        "C2",
+        "Fig. 10",
+        'The proposed controller tracks all four references "with acceptable '
+        'precision" (L = 0.001 s, no disturbance).',
+    ),
     ("C3", "Fig. 10", "... with early fluctuations from the PID surface and fuzzy gains."),
-    ("C4", "Fig. 11", "It stays robust with Q_d = sin(8πt) and varying m_l = 20 + 5 cos t at "
-     "L = 0.007 s."),
+    ("C4", "Fig. 11", "It stays robust with Q_d = sin(8πt) and varying m_l = 20 + 5 cos t at L = 0.007 s."),
     ("C5", "Fig. 11", "... converging more slowly than at L = 0.001 s."),
 )
 
-_PANEL_CAPTIONS = {"tracking": "(a) trajectory tracking", "errors": "(b) tracking errors",
-                   "tau": "(c) input forces and torques", "kfuzz": "(d) fuzzy gains"}
+_PANEL_CAPTIONS = {
+    "tracking": "(a) trajectory tracking",
+    "errors": "(b) tracking errors",
+    "tau": "(c) input forces and torques",
+    "kfuzz": "(d) fuzzy gains",
+}
 
 
 def _calibration_notes() -> Path | None:
@@ -104,7 +121,8 @@ def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
         "spectral radius of A is below 1 (Eq. 30), with time constants `−L/ln|λ(A)|`; per "
         "degree of freedom, ignoring the coupling in M, `≈ L·M_ii/M̄_ii`. A small M̄ is always "
         "stable but slow; M̄ > 2M diverges. The tables evaluate this with the mass matrix of "
-        "the model each run used, at its initial state q(0), and along the states it visited.")
+        "the model each run used, at its initial state q(0), and along the states it visited."
+    )
     for name, r in runs.items():
         M_bar = m_bar_matrix(_get(r.scenario, "controller.M_bar"), len(r.names))
         L = _get(r.scenario, "controller.L")
@@ -123,30 +141,54 @@ def _tde_section(doc: Document, runs: Mapping[str, ResultLike]) -> None:
         doc.heading(f"`{name}` (L = {fmt(L)} s)", 3)
         rows = []
         for i, dof in enumerate(r.names):
-            rows.append([dof, fmt(M[i, i]), fmt(M_bar[i, i]), fmt(a["ratio"][i], 3),
-                         fmt(a["factor"][i], 6), fmt(a["tau_approx"][i], 3), fmt(a["tau"][i], 3),
-                         "yes" if 0 < M_bar[i, i] < 2 * M[i, i] else "no"])
-        doc.table(["dof", "M_ii(q0)", "M̄_ii", "M̄_ii/M_ii", "factor per sample",
-                   "L·M_ii/M̄_ii [s]", "−L/ln|1−M̄_ii/M_ii| [s]", "0 < M̄_ii < 2M_ii"], rows)
+            rows.append(
+                [
+                    dof,
+                    fmt(M[i, i]),
+                    fmt(M_bar[i, i]),
+                    fmt(a["ratio"][i], 3),
+                    fmt(a["factor"][i], 6),
+                    fmt(a["tau_approx"][i], 3),
+                    fmt(a["tau"][i], 3),
+                    "yes" if 0 < M_bar[i, i] < 2 * M[i, i] else "no",
+                ]
+            )
+        doc.table(
+            [
+                "dof",
+                "M_ii(q0)",
+                "M̄_ii",
+                "M̄_ii/M_ii",
+                "factor per sample",
+                "L·M_ii/M̄_ii [s]",
+                "−L/ln|1−M̄_ii/M_ii| [s]",
+                "0 < M̄_ii < 2M_ii",
+            ],
+            rows,
+        )
         slow = a["eig_tau"][0] if len(a["eig_tau"]) else math.nan
-        text = (f"Spectral radius of A at q(0): {fmt(a['spectral_radius'], 6)}, ‖A‖₂ = "
-                f"{fmt(a['norm2'], 6)}; slowest estimator time constant {fmt(slow, 3)} s")
+        text = (
+            f"Spectral radius of A at q(0): {fmt(a['spectral_radius'], 6)}, ‖A‖₂ = "
+            f"{fmt(a['norm2'], 6)}; slowest estimator time constant {fmt(slow, 3)} s"
+        )
         if duration:
-            text += (f" against a {fmt(duration)} s run ({fmt(slow / float(duration), 3)} run "
-                     "lengths)")
-        text += (f". Along the run: max spectral radius {fmt(along['max_spectral_radius'], 6)}, "
-                 f"max ‖A‖₂ {fmt(along['max_norm2'], 6)}; smallest eigenvalue of M "
-                 f"α = {fmt(along['min_alpha'], 4)}, so `M̄ = γI` needs 0 < γ < "
-                 f"{fmt(2 * along['min_alpha'], 4)} (Eq. 30).")
+            text += f" against a {fmt(duration)} s run ({fmt(slow / float(duration), 3)} run lengths)"
+        text += (
+            f". Along the run: max spectral radius {fmt(along['max_spectral_radius'], 6)}, "
+            f"max ‖A‖₂ {fmt(along['max_norm2'], 6)}; smallest eigenvalue of M "
+            f"α = {fmt(along['min_alpha'], 4)}, so `M̄ = γI` needs 0 < γ < "
+            f"{fmt(2 * along['min_alpha'], 4)} (Eq. 30)."
+        )
         doc.para(text)
-        poles = _poles(_get(r.scenario, "controller.k_D"), _get(r.scenario, "controller.k_P"),
-                       len(r.names))
+        poles = _poles(_get(r.scenario, "controller.k_D"), _get(r.scenario, "controller.k_P"), len(r.names))
         if poles:
             slowest = max(p[0] for p in poles)
-            doc.para(f"Target error dynamics `ë + k_D ė + k_P e = 0` (Eq. 26): slowest pole "
-                     f"{fmt(slowest, 3)} s⁻¹ (time constant {fmt(-1 / slowest if slowest < 0 else math.inf, 3)} s)"
-                     ", so even with a perfect estimate an initial error decays that slowly "
-                     "unless the sliding terms act.")
+            doc.para(
+                f"Target error dynamics `ë + k_D ė + k_P e = 0` (Eq. 26): slowest pole "
+                f"{fmt(slowest, 3)} s⁻¹ (time constant {fmt(-1 / slowest if slowest < 0 else math.inf, 3)} s)"
+                ", so even with a perfect estimate an initial error decays that slowly "
+                "unless the sliding terms act."
+            )
 
 
 def _tde_at_start(r: ResultLike) -> tuple[dict[str, Any], np.ndarray, np.ndarray, float] | None:
@@ -188,9 +230,11 @@ def _estimator_sentence(name: str, r: ResultLike) -> str | None:
     i = int(np.argmax(a["tau_approx"]))
     dof = r.names[i]
     duration = _get(r.scenario, "duration")
-    text = (f"`{name}`: M̄ = {_val(_get(r.scenario, 'controller.M_bar'))}, L = {fmt(L)} s. "
-            f"The slowest time-delay estimate is {dof}'s: M_{i + 1}{i + 1}(q0) = {fmt(M[i, i])} "
-            f"against M̄ = {fmt(M_bar[i, i])}, so L·M/M̄ = {fmt(a['tau_approx'][i], 3)} s")
+    text = (
+        f"`{name}`: M̄ = {_val(_get(r.scenario, 'controller.M_bar'))}, L = {fmt(L)} s. "
+        f"The slowest time-delay estimate is {dof}'s: M_{i + 1}{i + 1}(q0) = {fmt(M[i, i])} "
+        f"against M̄ = {fmt(M_bar[i, i])}, so L·M/M̄ = {fmt(a['tau_approx'][i], 3)} s"
+    )
     if duration:
         text += f" ({fmt(a['tau_approx'][i] / float(duration), 3)} × the {fmt(duration)} s run)"
     text += f"; spectral radius of I − M⁻¹M̄ = {fmt(a['spectral_radius'], 6)}."
@@ -205,29 +249,39 @@ def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
     if claim == "C1" and "paper-fig9-smc" in runs:
         r = runs["paper-fig9-smc"]
         ctrl = _get(r.scenario, "controller", {}) or {}
-        out.append("Our SMC baseline is designed on the rigid-body model without hydrodynamic "
-                   "and restoring terms (READING.md §3, our default), as the paper argues: the "
-                   "switching gain must then cover everything left out.")
+        out.append(
+            "Our SMC baseline is designed on the rigid-body model without hydrodynamic "
+            "and restoring terms (READING.md §3, our default), as the paper argues: the "
+            "switching gain must then cover everything left out."
+        )
         try:
             model = model_for(r.scenario)
             h = model.restoring(np.asarray(r.q)[0])
             parts = [f"{d} {fmt(h[i], 4)}" for i, d in enumerate(r.names)]
-            out.append("Restoring forces at q(0) that the SMC does not model: "
-                       + ", ".join(parts) + " (N or N·m)"
-                       + (f"; its switching gain K = {_val(ctrl.get('K'))}." if "K" in ctrl else "."))
+            out.append(
+                "Restoring forces at q(0) that the SMC does not model: "
+                + ", ".join(parts)
+                + " (N or N·m)"
+                + (f"; its switching gain K = {_val(ctrl.get('K'))}." if "K" in ctrl else ".")
+            )
             if "K" in ctrl:
                 K = np.broadcast_to(np.asarray(ctrl["K"], dtype=np.float64), h.shape)
                 short = [d for i, d in enumerate(r.names) if K[i] < abs(h[i])]
                 if short:
-                    out.append("K is smaller than the unmodelled restoring force on "
-                               + ", ".join(short) + ", so the sliding condition cannot hold "
-                               "there: those coordinates are pushed off s = 0 by a force the "
-                               "switching term cannot cancel.")
+                    out.append(
+                        "K is smaller than the unmodelled restoring force on "
+                        + ", ".join(short)
+                        + ", so the sliding condition cannot hold "
+                        "there: those coordinates are pushed off s = 0 by a force the "
+                        "switching term cannot cancel."
+                    )
         except Exception as exc:
             out.append(f"(model not available: {exc})")
-        out.append("The paper's model and SMC gains are not fully given (Figs. 5–6 and the SMC "
-                   "design are images or missing), so the time of the excursions is not "
-                   "expected to match to the second.")
+        out.append(
+            "The paper's model and SMC gains are not fully given (Figs. 5–6 and the SMC "
+            "design are images or missing), so the time of the excursions is not "
+            "expected to match to the second."
+        )
     if claim in ("C2", "C4"):
         lit = "paper-fig10" if claim != "C4" else "paper-fig11"
         cal = lit + "-calibrated"
@@ -239,36 +293,56 @@ def _why(claim: str, runs: Mapping[str, ResultLike]) -> list[str]:
         if lit in runs and cal in runs:
             diff = _scenario_diff(runs[lit].scenario, runs[cal].scenario)
             if diff:
-                out.append(f"`{cal}` differs from `{lit}` in: "
-                           + "; ".join(f"`{k}` {_val(a)} → {_val(b)}" for k, a, b in diff) + ".")
+                out.append(
+                    f"`{cal}` differs from `{lit}` in: "
+                    + "; ".join(f"`{k}` {_val(a)} → {_val(b)}" for k, a, b in diff)
+                    + "."
+                )
     if claim == "C3":
-        out.append("Part of the early activity is the 1 m initial heave error (q(0) = 0, z_d(0) = 1) "
-                   "and the fast start of the pitch/joint references, not only the sliding "
-                   "terms; the paper does not separate the two.")
+        out.append(
+            "Part of the early activity is the 1 m initial heave error (q(0) = 0, z_d(0) = 1) "
+            "and the fast start of the pitch/joint references, not only the sliding "
+            "terms; the paper does not separate the two."
+        )
     if claim == "C5":
-        out.append("Figs. 10 and 11 differ in L *and* in the disturbances, so the literal pair "
-                   f"confounds them; the extra run `{L_ABLATION[0]}` changes only L. With the same "
-                   "M̄, the estimator's time constants scale with L (analysis below).")
+        out.append(
+            "Figs. 10 and 11 differ in L *and* in the disturbances, so the literal pair "
+            f"confounds them; the extra run `{L_ABLATION[0]}` changes only L. With the same "
+            "M̄, the estimator's time constants scale with L (analysis below)."
+        )
         parts = []
-        for name in ("paper-fig10", "paper-fig11", "paper-fig10-calibrated",
-                     "paper-fig11-calibrated", L_ABLATION[0]):
+        for name in (
+            "paper-fig10",
+            "paper-fig11",
+            "paper-fig10-calibrated",
+            "paper-fig11-calibrated",
+            L_ABLATION[0],
+        ):
             slow = _slowest_estimate(runs[name]) if name in runs else None
             if slow is not None:
                 dof, tau, _ = slow
-                parts.append(f"`{name}` (L = {fmt(_get(runs[name].scenario, 'controller.L'))} s) "
-                             f"{fmt(tau, 3)} s ({dof})")
+                parts.append(
+                    f"`{name}` (L = {fmt(_get(runs[name].scenario, 'controller.L'))} s) "
+                    f"{fmt(tau, 3)} s ({dof})"
+                )
         if parts:
-            out.append("Slowest estimator time constant L·M_ii/M̄_ii at q(0): " + "; ".join(parts)
-                       + ". A larger L slows convergence visibly only when this time constant is "
-                       "comparable with the references' time scale (2 s rise, 1 rad/s circle), "
-                       "i.e. with M̄ far below M.")
+            out.append(
+                "Slowest estimator time constant L·M_ii/M̄_ii at q(0): "
+                + "; ".join(parts)
+                + ". A larger L slows convergence visibly only when this time constant is "
+                "comparable with the references' time scale (2 s rise, 1 rad/s circle), "
+                "i.e. with M̄ far below M."
+            )
     return out
 
 
-def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str],
-                 figures: Mapping[str, Mapping[str, Path]] | None = None,
-                 failures: Mapping[str, str] | None = None,
-                 compare_figures: Sequence[tuple[Path, str]] = ()) -> dict[str, Path]:
+def build_report(
+    runs: Mapping[str, ResultLike],
+    out_dir: str | os.PathLike[str],
+    figures: Mapping[str, Mapping[str, Path]] | None = None,
+    failures: Mapping[str, str] | None = None,
+    compare_figures: Sequence[tuple[Path, str]] = (),
+) -> dict[str, Path]:
     """Write ``report.md`` and the self-contained ``report.html`` into ``out_dir``.
 
     Parameters
@@ -294,12 +368,20 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
     failures = failures or {}
     doc = Document("Reproduction of Esfahani, Azimirad & Danesh (2015) with uvms")
     versions = package_versions()
-    doc.para(f"Generated {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by "
-             "`uvms reproduce` with " + ", ".join(f"{k} {v}" for k, v in versions.items())
-             + ". Every number below is computed from the runs in this folder at report time.")
-    doc.para("Our threshold for the paper's \"acceptable precision\" (the paper gives none): "
-             + ", ".join(f"RMSE after the transient ≤ {fmt(v)} {'m' if k == 'linear' else 'rad'}"
-                         f" for {k} coordinates" for k, v in ACCEPTABLE_RMSE.items()) + ".")
+    doc.para(
+        f"Generated {_dt.datetime.now(_dt.UTC).strftime('%Y-%m-%d %H:%M UTC')} by "
+        "`uvms reproduce` with "
+        + ", ".join(f"{k} {v}" for k, v in versions.items())
+        + ". Every number below is computed from the runs in this folder at report time."
+    )
+    doc.para(
+        'Our threshold for the paper\'s "acceptable precision" (the paper gives none): '
+        + ", ".join(
+            f"RMSE after the transient ≤ {fmt(v)} {'m' if k == 'linear' else 'rad'} for {k} coordinates"
+            for k, v in ACCEPTABLE_RMSE.items()
+        )
+        + "."
+    )
 
     doc.heading("Runs")
     rows = []
@@ -307,18 +389,27 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
     for r in runs.values():
         all_dofs += [d for d in r.names if d not in all_dofs]
     for name, r in runs.items():
-        rows.append([f"`{name}`", _val(_get(r.scenario, "controller.type")),
-                     fmt(_get(r.scenario, "controller.L")),
-                     _val(_get(r.scenario, "controller.M_bar")),
-                     _disturbance(r.scenario), status(r)]
-                    + [fmt(dof_metric(r, d, "rmse_after_transient"), 3) for d in all_dofs])
+        rows.append(
+            [
+                f"`{name}`",
+                _val(_get(r.scenario, "controller.type")),
+                fmt(_get(r.scenario, "controller.L")),
+                _val(_get(r.scenario, "controller.M_bar")),
+                _disturbance(r.scenario),
+                status(r),
+            ]
+            + [fmt(dof_metric(r, d, "rmse_after_transient"), 3) for d in all_dofs]
+        )
     for name, msg in failures.items():
         rows.append([f"`{name}`", "–", "–", "–", "–", f"not run: {msg}"] + ["–"] * len(all_dofs))
-    doc.table(["scenario", "controller", "L [s]", "M̄", "disturbance", "status"]
-              + [f"RMSE after transient {d}" for d in all_dofs], rows)
+    doc.table(
+        ["scenario", "controller", "L [s]", "M̄", "disturbance", "status"]
+        + [f"RMSE after transient {d}" for d in all_dofs],
+        rows,
+    )
 
     doc.heading("Claims of the paper and what we measured")
-    tests = {
+    tests: dict[str, Callable[[], tuple[list[str], str] | None]] = {
         "C1": lambda: claim_smc(runs["paper-fig9-smc"]) if "paper-fig9-smc" in runs else None,
         "C2": lambda: _maybe(claim_tracks, runs, ("paper-fig10", "paper-fig10-calibrated")),
         "C3": lambda: _maybe(claim_fluctuations, runs, ("paper-fig10", "paper-fig10-calibrated")),
@@ -352,8 +443,11 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
     for name, stems in figures.items():
         doc.heading(f"`{name}` — {status(runs[name]) if name in runs else ''}", 3)
         for stem, path in stems.items():
-            doc.figure(path, f"{name}: {_PANEL_CAPTIONS.get(stem, stem)} (shaded: the "
-                             "transient, excluded from the after-transient metrics)")
+            doc.figure(
+                path,
+                f"{name}: {_PANEL_CAPTIONS.get(stem, stem)} (shaded: the "
+                "transient, excluded from the after-transient metrics)",
+            )
     for path, caption in compare_figures:
         doc.figure(path, caption)
 
@@ -362,16 +456,22 @@ def build_report(runs: Mapping[str, ResultLike], out_dir: str | os.PathLike[str]
     return {"markdown": md, "html": page}
 
 
-def _maybe(fn, runs: Mapping[str, ResultLike], names: Sequence[str]):
+def _maybe(
+    fn: Callable[[Sequence[tuple[str, ResultLike]]], tuple[list[str], str]],
+    runs: Mapping[str, ResultLike],
+    names: Sequence[str],
+) -> tuple[list[str], str] | None:
     present = [(n, runs[n]) for n in names if n in runs]
     return fn(present) if present else None
 
 
-def _slower(runs: Mapping[str, ResultLike]):
+def _slower(runs: Mapping[str, ResultLike]) -> tuple[list[str], str] | None:
     pairs = []
-    for a, b in (("paper-fig10", "paper-fig11"),
-                 ("paper-fig10-calibrated", "paper-fig11-calibrated"),
-                 ("paper-fig10-calibrated", L_ABLATION[0])):
+    for a, b in (
+        ("paper-fig10", "paper-fig11"),
+        ("paper-fig10-calibrated", "paper-fig11-calibrated"),
+        ("paper-fig10-calibrated", L_ABLATION[0]),
+    ):
         if a in runs and b in runs:
             pairs.append((a, runs[a], b, runs[b]))
     return claim_slower(pairs) if pairs else None

@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING, cast
 
 from uvms.errors import ConfigError
 from uvms.fuzzy.model import DEFUZZIFIERS, MODES, N_SAMPLES_MAX, NO_FIRE
 from uvms.fuzzy.plots import RESOLUTION_MAX
+
+if TYPE_CHECKING:
+    from uvms.fuzzy.model import FIS
 
 
 def _count(option: str, text: str | None, low: int, high: int) -> int | None:
@@ -45,7 +49,7 @@ def _count(option: str, text: str | None, low: int, high: int) -> int | None:
     return int(value)
 
 
-def _load(args: argparse.Namespace):  # noqa: ANN202
+def _load(args: argparse.Namespace) -> FIS:
     from uvms.fuzzy.io import load_fis
 
     options = {}
@@ -81,7 +85,8 @@ def _parse_inputs(items: list[str] | None) -> dict[str, float]:
 def _cmd_eval(args: argparse.Namespace) -> int:
     fis = _load(args)
     values = _parse_inputs(args.input)
-    result = fis.evaluate(**values)
+    # mypy: an input named `output` would bind evaluate's `output` keyword (str | int | None)
+    result = fis.evaluate(**values)  # type: ignore[arg-type]
     if not isinstance(result, dict):
         result = {fis.outputs[0].name: result}
     for name, value in result.items():
@@ -98,7 +103,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     check_out_dir(args.out, "--out")
     fis = _load(args)
     out = prepare_out_dir(args.out, "--out")
-    for p in plot_fis(fis, out, resolution=resolution):
+    # the option has a default, so the count is never None
+    for p in plot_fis(fis, out, resolution=cast(int, resolution)):
         print(p)
     return 0
 
@@ -107,16 +113,25 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("fis", metavar="FILE", help="'paper' or a .fis / .fll file")
     p.add_argument("--defuzzifier", choices=DEFUZZIFIERS, help="override the file's defuzzifier")
     p.add_argument("--mode", choices=MODES, help="exact (default), matlab or skfuzzy sampling")
-    p.add_argument("--n-samples", dest="n_samples", metavar="N",
-                   help=f"samples of the matlab/skfuzzy modes (integer 2..{N_SAMPLES_MAX})")
+    p.add_argument(
+        "--n-samples",
+        dest="n_samples",
+        metavar="N",
+        help=f"samples of the matlab/skfuzzy modes (integer 2..{N_SAMPLES_MAX})",
+    )
     p.add_argument("--no-fire", dest="no_fire", choices=NO_FIRE, help="policy when no rule fires")
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``uvms fuzzy eval`` and ``uvms fuzzy plot``."""
     fuzzy = subparsers.add_parser("fuzzy", help="evaluate and plot fuzzy inference systems")
     sub = fuzzy.add_subparsers(dest="fuzzy_command", metavar="ACTION")
-    fuzzy.set_defaults(func=lambda args: (fuzzy.print_help(), 2)[1])
+
+    def usage(args: argparse.Namespace) -> int:
+        fuzzy.print_help()
+        return 2
+
+    fuzzy.set_defaults(func=usage)
 
     ev = sub.add_parser("eval", help="evaluate a FIS at one input point")
     _common(ev)
@@ -126,6 +141,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     pl = sub.add_parser("plot", help="membership functions and control surface (PNG and SVG)")
     _common(pl)
     pl.add_argument("--out", required=True, help="output folder (created if missing; not an existing file)")
-    pl.add_argument("--resolution", default="81", metavar="N",
-                    help=f"surface grid points per axis (integer 2..{RESOLUTION_MAX}, default 81)")
+    pl.add_argument(
+        "--resolution",
+        default="81",
+        metavar="N",
+        help=f"surface grid points per axis (integer 2..{RESOLUTION_MAX}, default 81)",
+    )
     pl.set_defaults(func=_cmd_plot)

@@ -18,7 +18,7 @@ def _cmd_keys(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``keys`` sub-command.
 
     Parameters
@@ -26,7 +26,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     subparsers : argparse._SubParsersAction
         The ``uvms`` sub-command parsers.
     """
-    p = subparsers.add_parser("keys", help="every scenario key with its type, range and default",
-                              description=__doc__.split("\n\n")[0])
+    p = subparsers.add_parser(
+        "keys",
+        help="every scenario key with its type, range and default",
+        description=__doc__.split("\n\n")[0],
+    )
     p.add_argument("--json", action="store_true", help="JSON instead of a Markdown table")
     p.set_defaults(func=_cmd_keys)

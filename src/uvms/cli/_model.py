@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -44,8 +45,7 @@ def _parse_numbers(flag: str, text: str) -> list[float | int]:
             try:
                 x = float(part)
             except ValueError:
-                raise ConfigError(flag, f"not a number: {part!r}",
-                                  "comma-separated numbers") from None
+                raise ConfigError(flag, f"not a number: {part!r}", "comma-separated numbers") from None
         if not math.isfinite(x):
             raise ConfigError(flag, f"must be finite, got {part!r}", "finite numbers")
         vals.append(x)
@@ -79,12 +79,12 @@ def _parse_samples(text: str) -> int:
         except ValueError:
             raise ConfigError("--samples", f"must be an integer, got {text!r}", allowed) from None
         if not math.isfinite(x) or x != int(x):
-            raise ConfigError("--samples", f"must be an integer, got {text!r}", allowed)
+            raise ConfigError("--samples", f"must be an integer, got {text!r}", allowed) from None
         value = int(x)
     return check_samples(value, "--samples")
 
 
-def _parse_mbar(text: str | None, model_name: str) -> list[float] | None:
+def _parse_mbar(text: str | None, model_name: str) -> Sequence[float] | None:
     """``--mbar``: None (the model's default) or 1 or n finite values in (0, MAX_MBAR]."""
     from uvms.model.analysis import MAX_MBAR
 
@@ -124,8 +124,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
     overrides = _parse_sets(args.set)
     for key, flag in (("energy", "--energy"), ("restoring", "--restoring")):
         if key in overrides:
-            raise ConfigError(f"--set {key}", f"is a switch; use {flag}", ", ".join(
-                ENERGY_CHOICES if key == "energy" else RESTORING_CHOICES))
+            raise ConfigError(
+                f"--set {key}",
+                f"is a switch; use {flag}",
+                ", ".join(ENERGY_CHOICES if key == "energy" else RESTORING_CHOICES),
+            )
     if energy:
         overrides["energy"] = energy
     if restoring:
@@ -139,11 +142,10 @@ def _cmd_show(args: argparse.Namespace) -> int:
     bounds = mass_matrix_bounds(model, samples=samples)
     cond = tdc_condition(model, mbar, samples=samples) if mbar is not None else None
     print(f"model {args.model}: n = {model.n}, q = ({', '.join(names)})")
-    print(f"  energy = {overrides.get('energy', 'exact')}, "
-          f"restoring = {overrides.get('restoring', 'full')}")
+    print(f"  energy = {overrides.get('energy', 'exact')}, restoring = {overrides.get('restoring', 'full')}")
     print("parameters (runtime vector p):")
     entry = MODELS[args.model]
-    for name, value in zip(model.param_names, model.p):
+    for name, value in zip(model.param_names, model.p, strict=True):
         unit = entry.runtime_range(name).unit  # the unit its range is declared in
         print(f"  {name:<7} = {value:.6g} {unit}".rstrip())
     M0 = model.mass_matrix(np.zeros(model.n))
@@ -160,18 +162,22 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if mbar is None or cond is None:
         print("TDC condition: give --mbar to evaluate max_q ||I - M(q)^-1 M_bar||")
         return 0
-    verdict = ("satisfied" if cond.satisfied else "VIOLATED")
-    print(f"TDC condition for M_bar = {'diag' if len(mbar) > 1 else ''}({', '.join(f'{x:g}' for x in mbar)}):")
+    verdict = "satisfied" if cond.satisfied else "VIOLATED"
+    print(
+        f"TDC condition for M_bar = {'diag' if len(mbar) > 1 else ''}({', '.join(f'{x:g}' for x in mbar)}):"
+    )
     print(f"  max_q ||I - M(q)^-1 M_bar||_2 = {cond.worst:.9g}   at q = {_fmt_vec(cond.q_worst)}")
     if cond.satisfied:
-        print(f"  {verdict}: < 1 (margin {1 - cond.worst:.3g}; the estimation error shrinks by "
-              f"this fraction per sample at best)")
+        print(
+            f"  {verdict}: < 1 (margin {1 - cond.worst:.3g}; the estimation error shrinks by "
+            f"this fraction per sample at best)"
+        )
     else:
         print(f"  {verdict}: >= 1, time-delay estimation is not guaranteed to converge")
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``uvms model show``.
 
     Parameters
@@ -184,20 +190,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show = sub.add_parser("show", help="parameters, M(0), eigenvalue bounds, TDC condition")
     # Values are validated by _cmd_show (one-line errors naming the option), not by
     # argparse's choices/type, whose errors print the usage as well.
-    show.add_argument("model", nargs="?", metavar="{" + ",".join(MODEL_NAMES) + "}",
-                      help="built-in model")
-    show.add_argument("--mbar", help="M_bar as gamma or n comma-separated diagonal entries, "
-                      "each in (0, 1e13] (default for paper-4dof: Eq. 35, 0.7,0.7,0.1,0.1)")
-    show.add_argument("--set", action="append", metavar="NAME=VALUE",
-                      help="parameter override, e.g. m_l=25 or E=2,2,1,1 (repeatable, once per "
-                      "name; values finite and within the ranges of docs/model.md)")
-    show.add_argument("--energy", metavar="{" + ",".join(ENERGY_CHOICES) + "}",
-                      help="rotational energy (Eq. 2)")
-    show.add_argument("--restoring", metavar="{" + ",".join(RESTORING_CHOICES) + "}",
-                      help="full h or only h3, h8")
-    show.add_argument("--samples", default=str(DEFAULT_SAMPLES), metavar="N",
-                      help="configurations sampled over the joint ranges (default "
-                      f"{DEFAULT_SAMPLES}, at most {MAX_SAMPLES})")
+    show.add_argument("model", nargs="?", metavar="{" + ",".join(MODEL_NAMES) + "}", help="built-in model")
+    show.add_argument(
+        "--mbar",
+        help="M_bar as gamma or n comma-separated diagonal entries, "
+        "each in (0, 1e13] (default for paper-4dof: Eq. 35, 0.7,0.7,0.1,0.1)",
+    )
+    show.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="parameter override, e.g. m_l=25 or E=2,2,1,1 (repeatable, once per "
+        "name; values finite and within the ranges of docs/model.md)",
+    )
+    show.add_argument(
+        "--energy", metavar="{" + ",".join(ENERGY_CHOICES) + "}", help="rotational energy (Eq. 2)"
+    )
+    show.add_argument(
+        "--restoring", metavar="{" + ",".join(RESTORING_CHOICES) + "}", help="full h or only h3, h8"
+    )
+    show.add_argument(
+        "--samples",
+        default=str(DEFAULT_SAMPLES),
+        metavar="N",
+        help="configurations sampled over the joint ranges (default "
+        f"{DEFAULT_SAMPLES}, at most {MAX_SAMPLES})",
+    )
     show.set_defaults(func=_cmd_show)
 
     def _no_subcommand(args: argparse.Namespace) -> int:

@@ -56,8 +56,7 @@ def check_overrides(items: Sequence[str] | None) -> list[str]:
         key, sep, value = raw.partition("=")
         key = key.strip()
         if not sep or not key or not value.strip():
-            raise ConfigError("--set", f"expected KEY=VALUE, got {raw!r}",
-                              "e.g. controller.L=0.007")
+            raise ConfigError("--set", f"expected KEY=VALUE, got {raw!r}", "e.g. controller.L=0.007")
         out.append(f"{key}={value.strip()}")
     return out
 
@@ -98,10 +97,15 @@ class _Progress:
             from tqdm import tqdm
 
             # disable=None: the bar shows on a terminal and stays silent when piped.
-            self.bar = tqdm(total=self.duration, desc=label, unit="s", file=sys.stderr,
-                            leave=False, disable=None,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s "
-                                       "[{elapsed}<{remaining}]")
+            self.bar = tqdm(
+                total=self.duration,
+                desc=label,
+                unit="s",
+                file=sys.stderr,
+                leave=False,
+                disable=None,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
+            )
 
     def __call__(self, *args: float) -> None:
         if not args:
@@ -141,8 +145,9 @@ def simulate(scenario: Scenario, label: str = "", progress: bool = True) -> Any:
 
     bar = None
     if progress:
-        bar = _Progress(label or str(scenario.get("name") or ""),
-                        float(scenario.get("duration") or 0.0), True)
+        bar = _Progress(
+            label or str(scenario.get("name") or ""), float(scenario.get("duration") or 0.0), True
+        )
     try:
         return runner.run(scenario, progress=bar)
     finally:
@@ -194,8 +199,11 @@ def _check_compare_arg(arg: str, overrides: Sequence[str]) -> Scenario | None:
     path = Path(arg)
     if path.is_dir():
         if not (path / TIMESERIES).is_file():
-            raise ConfigError("compare", f"{arg!r} is a folder but not a uvms run folder "
-                              f"(no {TIMESERIES})", "run folders or scenario names")
+            raise ConfigError(
+                "compare",
+                f"{arg!r} is a folder but not a uvms run folder (no {TIMESERIES})",
+                "run folders or scenario names",
+            )
         return None
     return load_scenario(arg, overrides)
 
@@ -223,28 +231,35 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from uvms.analysis.report import metrics_table
 
     if len(args.runs) < 2:
-        raise ConfigError("compare", f"needs at least two runs, got {len(args.runs)}",
-                          "two or more run folders or scenarios")
+        raise ConfigError(
+            "compare",
+            f"needs at least two runs, got {len(args.runs)}",
+            "two or more run folders or scenarios",
+        )
     overrides = check_overrides(args.overrides)
     # Check every argument and the output folder before running anything.
     scenarios = [_check_compare_arg(arg, overrides) for arg in args.runs]
     out = prepare_out_dir(args.out) if args.out else None
-    loaded = [_load_compare_arg(arg, sc, not args.no_progress)
-              for arg, sc in zip(args.runs, scenarios)]
+    loaded = [
+        _load_compare_arg(arg, sc, not args.no_progress) for arg, sc in zip(args.runs, scenarios, strict=True)
+    ]
     results = [r for r, _, _ in loaded]
     labels = _unique([lab for _, lab, _ in loaded], args.runs)
     names = tuple(results[0].names)
-    for r, lab in zip(results, labels):
+    for r, lab in zip(results, labels, strict=True):
         if tuple(r.names) != names:
-            raise ConfigError("compare", f"{lab} has degrees of freedom {tuple(r.names)}, "
-                              f"{labels[0]} has {names}", "runs of the same model")
+            raise ConfigError(
+                "compare",
+                f"{lab} has degrees of freedom {tuple(r.names)}, {labels[0]} has {names}",
+                "runs of the same model",
+            )
     table = metrics_table(results, labels)
     print(table)
     if out is not None:
         from uvms.analysis.plots import plot_compare
 
         written = [write_text_atomic(out / "compare.txt", table + "\n")]
-        for (r, _, simulated), lab in zip(loaded, labels):
+        for (r, _, simulated), lab in zip(loaded, labels, strict=True):
             if simulated:  # keep the runs made here, so they can be compared again
                 written += _write_outputs(r, out / _safe(lab), lab, plots=False)
         written += plot_compare(results, labels, out)
@@ -258,7 +273,7 @@ def _safe(name: str) -> str:
 
 def _unique(labels: list[str], args: Sequence[str]) -> list[str]:
     out = []
-    for i, (lab, arg) in enumerate(zip(labels, args)):
+    for i, (lab, arg) in enumerate(zip(labels, args, strict=True)):
         if labels.count(lab) > 1:
             lab = arg if args.count(arg) == 1 else f"{lab}#{i + 1}"
         out.append(lab)
@@ -279,7 +294,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from uvms.analysis.reproduce import build_report
 
     overrides = check_overrides(args.overrides)
-    plan = [(name, name, []) for name in REPRODUCE_RUNS] + [ABLATION]
+    plan: list[tuple[str, str, list[str]]] = [(name, name, []) for name in REPRODUCE_RUNS] + [ABLATION]
     if args.only:
         known = [p[0] for p in plan]
         for name in args.only:
@@ -311,21 +326,23 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         figures[name] = {p.stem: p for p in paths if p.suffix == ".png"}
         print(f"[{i}/{len(plan)}] {name}: {status(result)}")
     compare = []
-    for a, b, what in (("paper-fig10", "paper-fig10-calibrated", "literal vs calibrated, Fig. 10"),
-                       ("paper-fig11", "paper-fig11-calibrated", "literal vs calibrated, Fig. 11"),
-                       ("paper-fig10-calibrated", ABLATION_NAME, "calibrated at L = 0.001 vs 0.007 s")):
+    for a, b, what in (
+        ("paper-fig10", "paper-fig10-calibrated", "literal vs calibrated, Fig. 10"),
+        ("paper-fig11", "paper-fig11-calibrated", "literal vs calibrated, Fig. 11"),
+        ("paper-fig10-calibrated", ABLATION_NAME, "calibrated at L = 0.001 vs 0.007 s"),
+    ):
         if a in runs and b in runs and tuple(runs[a].names) == tuple(runs[b].names):
             folder = out / f"compare-{a}-vs-{b}"
             folder.mkdir(exist_ok=True)
             for p in plot_compare([runs[a], runs[b]], [a, b], folder):
                 if p.suffix == ".png" and p.stem in ("compare_tracking", "compare_errors"):
                     compare.append((p, f"{what}: {p.stem.removeprefix('compare_')}"))
-    paths = build_report(runs, out, figures, failures, compare)
-    print(f"report: {paths['markdown']} and {paths['html']}")
+    report = build_report(runs, out, figures, failures, compare)
+    print(f"report: {report['markdown']} and {report['html']}")
     return 1 if failures else 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``run``, ``compare`` and ``reproduce`` to the ``uvms`` command.
 
     Parameters
@@ -333,36 +350,53 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     subparsers : argparse._SubParsersAction
         The dispatcher's sub-command collection.
     """
+
     def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--set", dest="overrides", action="append", default=[],
-                       metavar="KEY=VALUE",
-                       help="override a scenario value, e.g. controller.L=0.007 (repeatable; "
-                            "values are TOML literals)")
+        p.add_argument(
+            "--set",
+            dest="overrides",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a scenario value, e.g. controller.L=0.007 (repeatable; values are TOML literals)",
+        )
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    p = subparsers.add_parser("run", help="run one scenario and write its files and figures",
-                              description="Run a scenario (shipped name or TOML file) and write "
-                              "timeseries.csv, metrics.json, scenario.toml and figures.")
+    p = subparsers.add_parser(
+        "run",
+        help="run one scenario and write its files and figures",
+        description="Run a scenario (shipped name or TOML file) and write "
+        "timeseries.csv, metrics.json, scenario.toml and figures.",
+    )
     p.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or TOML path")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--no-plots", action="store_true", help="write no figures")
     common(p)
     p.set_defaults(func=cmd_run)
 
-    p = subparsers.add_parser("compare", help="compare runs side by side",
-                              description="Print a side-by-side metrics table of run folders "
-                              "and/or scenarios (which are run) and write overlay figures.")
+    p = subparsers.add_parser(
+        "compare",
+        help="compare runs side by side",
+        description="Print a side-by-side metrics table of run folders "
+        "and/or scenarios (which are run) and write overlay figures.",
+    )
     p.add_argument("runs", nargs="+", metavar="RUN", help="run folder or scenario")
     p.add_argument("--out", metavar="DIR", help="write compare.txt and overlay figures here")
     common(p)
     p.set_defaults(func=cmd_compare)
 
-    p = subparsers.add_parser("reproduce", help="run every paper study and write the report",
-                              description="Run the paper's studies (literal and calibrated) "
-                              "and write report.md and a self-contained report.html.")
+    p = subparsers.add_parser(
+        "reproduce",
+        help="run every paper study and write the report",
+        description="Run the paper's studies (literal and calibrated) "
+        "and write report.md and a self-contained report.html.",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument("--only", action="append", metavar="STUDY",
-                   help="run only this study (repeatable): "
-                        + ", ".join(REPRODUCE_RUNS + (ABLATION_NAME,)))
+    p.add_argument(
+        "--only",
+        action="append",
+        metavar="STUDY",
+        help="run only this study (repeatable): " + ", ".join(REPRODUCE_RUNS + (ABLATION_NAME,)),
+    )
     common(p)
     p.set_defaults(func=cmd_reproduce)

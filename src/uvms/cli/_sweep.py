@@ -42,28 +42,64 @@ def register(subparsers: Any) -> None:
     p.add_argument("path", nargs="?", metavar="PATH", help="spec file (run, check) or sweep folder (report)")
     run = p.add_argument_group("run")
     run.add_argument("--out", metavar="DIR", help="output folder of the sweep (required to run)")
-    run.add_argument("--resume", action="store_true", help="continue the sweep in DIR, skipping finished runs")
+    run.add_argument(
+        "--resume", action="store_true", help="continue the sweep in DIR, skipping finished runs"
+    )
     where = run.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, metavar="N", help="worker processes of the embedded executor "
-                       "(default: every core)")
+    where.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes of the embedded executor (default: every core)",
+    )
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on an existing Dask scheduler")
-    where.add_argument("--dask-local", type=int, metavar="N", help="start a loopback Dask cluster of N workers")
-    run.add_argument("--batch-size", type=int, metavar="N", help="runs per task (default: sized automatically)")
-    run.add_argument("--chunk-rows", type=int, default=1000, metavar="N", help="rows per Parquet part (default 1000)")
-    run.add_argument("--flush-seconds", type=float, default=10.0, metavar="S",
-                     help="write a part at least every S seconds (default 10)")
-    run.add_argument("--max-retries", type=int, default=3, metavar="N",
-                     help="retries of a run that killed its worker while running alone (default 3)")
-    run.add_argument("--run-fn", metavar="MODULE:FUNC", help="run function instead of uvms.run "
-                     "(module:function or file.py:function; for testing and extensions)")
-    run.add_argument("--loader", metavar="MODULE:FUNC", help="scenario loader checking the spec, with --run-fn "
-                     "(loader(base, overrides) -> dict; default uvms.scenarios.load with uvms.run)")
+    where.add_argument(
+        "--dask-local", type=int, metavar="N", help="start a loopback Dask cluster of N workers"
+    )
+    run.add_argument(
+        "--batch-size", type=int, metavar="N", help="runs per task (default: sized automatically)"
+    )
+    run.add_argument(
+        "--chunk-rows", type=int, default=1000, metavar="N", help="rows per Parquet part (default 1000)"
+    )
+    run.add_argument(
+        "--flush-seconds",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="write a part at least every S seconds (default 10)",
+    )
+    run.add_argument(
+        "--max-retries",
+        type=int,
+        default=3,
+        metavar="N",
+        help="retries of a run that killed its worker while running alone (default 3)",
+    )
+    run.add_argument(
+        "--run-fn",
+        metavar="MODULE:FUNC",
+        help="run function instead of uvms.run "
+        "(module:function or file.py:function; for testing and extensions)",
+    )
+    run.add_argument(
+        "--loader",
+        metavar="MODULE:FUNC",
+        help="scenario loader checking the spec, with --run-fn "
+        "(loader(base, overrides) -> dict; default uvms.scenarios.load with uvms.run)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep = p.add_argument_group("report")
     rep.add_argument("--metrics", metavar="NAMES", help="comma-separated metric names/patterns to summarise")
-    rep.add_argument("--success", metavar="COND", help='extra success conditions, e.g. "rmse_after_transient_x<=0.05"')
-    rep.add_argument("--x", metavar="COL", help="parameter on the success map's x axis (default: first grid axis)")
-    rep.add_argument("--y", metavar="COL", help="parameter on the success map's y axis (default: second grid axis)")
+    rep.add_argument(
+        "--success", metavar="COND", help='extra success conditions, e.g. "rmse_after_transient_x<=0.05"'
+    )
+    rep.add_argument(
+        "--x", metavar="COL", help="parameter on the success map's x axis (default: first grid axis)"
+    )
+    rep.add_argument(
+        "--y", metavar="COL", help="parameter on the success map's y axis (default: second grid axis)"
+    )
     rep.add_argument("--report-dir", metavar="DIR", help="where to write the report (default DIR/report)")
     rep.add_argument("--no-plots", action="store_true", help="statistics only")
     p.set_defaults(func=handle)
@@ -76,7 +112,9 @@ def _interrupt(signum: int, frame: Any) -> None:
 def _split(args: argparse.Namespace) -> tuple[str, str]:
     if args.first in ACTIONS:
         if not args.path:
-            raise ConfigError(args.first, "missing PATH", "uvms sweep run SPEC.toml | report DIR | check SPEC.toml")
+            raise ConfigError(
+                args.first, "missing PATH", "uvms sweep run SPEC.toml | report DIR | check SPEC.toml"
+            )
         return args.first, args.path
     if args.path is not None:
         raise ConfigError("ACTION", f"unknown action {args.first!r}", ", ".join(ACTIONS))
@@ -110,8 +148,15 @@ def handle(args: argparse.Namespace) -> int:
         from uvms.sweep.report import make_report
 
         metrics = [m.strip() for m in args.metrics.split(",") if m.strip()] if args.metrics else None
-        report = make_report(path, args.report_dir, metrics=metrics, success=args.success, x=args.x, y=args.y,
-                             plots=not args.no_plots)
+        report = make_report(
+            path,
+            args.report_dir,
+            metrics=metrics,
+            success=args.success,
+            x=args.x,
+            y=args.y,
+            plots=not args.no_plots,
+        )
         print(report.text())
         return 0
     from uvms.sweep.engine import run_sweep
@@ -120,7 +165,10 @@ def handle(args: argparse.Namespace) -> int:
     if action == "check":
         spec = load_spec(path, loader=_loader(args))
         shape = " x ".join(f"{a.column}[{len(a.values)}]" for a in spec.grid) or "no grid"
-        print(f"{path}: valid; {spec.n_runs} runs ({shape}, {spec.n} samples per point); digest {spec.digest()[:12]}")
+        print(
+            f"{path}: valid; {spec.n_runs} runs ({shape}, {spec.n} samples per point); "
+            f"digest {spec.digest()[:12]}"
+        )
         return 0
     if not args.out:
         raise ConfigError("--out", "required: the sweep's output folder")
@@ -132,9 +180,18 @@ def handle(args: argparse.Namespace) -> int:
         previous = None
     try:
         summary = run_sweep(
-            path, args.out, run_fn=args.run_fn, loader=_loader(args), workers=args.workers, scheduler=args.scheduler,
-            dask_local=args.dask_local, resume=args.resume, batch_size=args.batch_size,
-            chunk_rows=args.chunk_rows, flush_seconds=args.flush_seconds, max_retries=args.max_retries,
+            path,
+            args.out,
+            run_fn=args.run_fn,
+            loader=_loader(args),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            dask_local=args.dask_local,
+            resume=args.resume,
+            batch_size=args.batch_size,
+            chunk_rows=args.chunk_rows,
+            flush_seconds=args.flush_seconds,
+            max_retries=args.max_retries,
             progress=not args.no_progress and sys.stderr.isatty(),
         )
     finally:

@@ -21,11 +21,22 @@ from uvms.control.classic import PID, SMC, ComputedTorque
 from uvms.control.tdc import TDC, TDCTSMPID, tde_time_constant
 from uvms.control.tuner import TUNERS, FuzzyGainTuner
 from uvms.errors import ConfigError
-from uvms.parts import Part
 
-__all__ = ["REGISTRY", "TUNERS", "Controller", "TDC", "TDCTSMPID", "SMC", "PID",
-           "ComputedTorque", "FuzzyGainTuner", "build_controller", "build_tuner", "tuner_type",
-           "tde_time_constant"]
+__all__ = [
+    "REGISTRY",
+    "TUNERS",
+    "Controller",
+    "TDC",
+    "TDCTSMPID",
+    "SMC",
+    "PID",
+    "ComputedTorque",
+    "FuzzyGainTuner",
+    "build_controller",
+    "build_tuner",
+    "tuner_type",
+    "tde_time_constant",
+]
 
 
 def build_controller(cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> Controller:
@@ -68,17 +79,19 @@ def tuner_type(cfg: Mapping[str, Any], prefix: str = "controller") -> str:
         return "none"
     if not isinstance(tuner, Mapping):
         raise ConfigError(f"{prefix}.tuner", "must be a table", "[controller.tuner] with type")
-    ttype = tuner.get("type", "none")
+    ttype: str = tuner.get("type", "none")  # a string once found in TUNERS below
     if ttype == "none":
         return "none"
     if ttype not in TUNERS:
-        raise ConfigError(f"{prefix}.tuner.type", f"unknown tuner {ttype!r}",
-                          ", ".join(["none", *TUNERS.names()]))
+        raise ConfigError(
+            f"{prefix}.tuner.type", f"unknown tuner {ttype!r}", ", ".join(["none", *TUNERS.names()])
+        )
     return ttype
 
 
-def build_tuner(cfg: Mapping[str, Any], controller: Controller, n: int,
-                prefix: str = "controller") -> Part | None:
+def build_tuner(
+    cfg: Mapping[str, Any], controller: Controller, n: int, prefix: str = "controller"
+) -> FuzzyGainTuner | None:
     """Build the tuner of a ``[controller]`` table, or ``None``.
 
     Parameters
@@ -95,7 +108,7 @@ def build_tuner(cfg: Mapping[str, Any], controller: Controller, n: int,
 
     Returns
     -------
-    Part or None
+    FuzzyGainTuner or None
         ``None`` when the table has no tuner or ``type = "none"``.
     """
     ttype = tuner_type(cfg, prefix)

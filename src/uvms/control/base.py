@@ -32,11 +32,20 @@ from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry, check_keys
 from uvms.validation import POSITIVE, Range, Spec, per_dof, type_name
 
-__all__ = ["REGISTRY", "Controller", "PerDof", "as_array", "check_keys", "check_period", "per_dof",
-           "register", "resolve_mbar"]
+__all__ = [
+    "REGISTRY",
+    "Controller",
+    "PerDof",
+    "as_array",
+    "check_keys",
+    "check_period",
+    "per_dof",
+    "register",
+    "resolve_mbar",
+]
 
 #: Registry of ``controller.type`` names -> classes (filled by :func:`register`).
-REGISTRY: Registry = Registry("controller", "controller.type")
+REGISTRY: Registry[type[Controller]] = Registry("controller", "controller.type")
 
 
 def register(cls: type[Controller]) -> type[Controller]:
@@ -56,11 +65,17 @@ def register(cls: type[Controller]) -> type[Controller]:
 
 
 #: The control period: one sample a second at the slowest; ``L <= 0`` has no meaning.
-PERIOD = Range(low=0.0, low_open=True, high=1.0, unit="s",
-               why="a period; above 1 s the sampled-data loop models no UVMS controller")
+PERIOD = Range(
+    low=0.0,
+    low_open=True,
+    high=1.0,
+    unit="s",
+    why="a period; above 1 s the sampled-data loop models no UVMS controller",
+)
 #: Gains, slopes and boundary layers that must be > 0, and those that may be 0.
-GAIN_POSITIVE = Range(low=0.0, low_open=True,
-                      why="a slope or boundary layer of 0 divides by zero or removes the surface")
+GAIN_POSITIVE = Range(
+    low=0.0, low_open=True, why="a slope or boundary layer of 0 divides by zero or removes the surface"
+)
 GAIN = Range(low=0.0, why="a negative gain turns negative feedback into positive feedback")
 
 
@@ -85,8 +100,8 @@ def check_period(field: str, value: Any) -> float:
 class Controller(Part):
     """Base class of every discrete-time controller.
 
-    Subclasses are frozen dataclasses with a class attribute :attr:`type_name`
-    (registry key), a :attr:`layout` of their state, the compiled update
+    Subclasses are frozen dataclasses with a class attribute ``type_name``
+    (registry key), a ``layout`` of their state, the compiled update
     :attr:`step` and implement :meth:`pack_gains` and :meth:`from_config`.
 
     Parameters
@@ -120,7 +135,6 @@ class Controller(Part):
         """Slope λ of the controller's sliding surface, if it has one (tuners reuse it)."""
         return None
 
-
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """The controller's parameter arrays for ``n`` coordinates (without the offsets).
 
@@ -151,7 +165,7 @@ class Controller(Part):
         return (*self.pack_gains(n), self.layout.offsets(n))
 
     def state_views(self, cs: np.ndarray, n: int) -> dict[str, np.ndarray]:
-        """Named views of a state vector ``cs`` (see :attr:`layout`).
+        """Named views of a state vector ``cs`` (see ``layout``).
 
         Parameters
         ----------
@@ -184,16 +198,15 @@ class Controller(Part):
         return cfg.get(key, cls.defaults[key])
 
     @classmethod
-    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> dict:
+    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> dict[str, Any]:
         """The ``[controller]`` table with defaults filled in (its tuner table aside)."""
-        out = {"type": cls.type_name, **cls.defaults,
-               **{k: v for k, v in cfg.items() if k != "tuner"}}
+        out = {"type": cls.type_name, **cls.defaults, **{k: v for k, v in cfg.items() if k != "tuner"}}
         cls.from_config(out, n, prefix)
         return out
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller") -> Controller:
-        """Build the controller from ``L``, the keys of :attr:`per_dof` and :meth:`special_fields`.
+        """Build the controller from ``L``, the keys of ``per_dof`` and :meth:`special_fields`.
 
         ``type`` and ``tuner`` are ignored; missing keys take the class defaults.
         """
@@ -206,8 +219,10 @@ class Controller(Part):
     @classmethod
     def key_specs(cls) -> dict[str, Spec]:
         """The keys of the ``[controller]`` table: ``L`` and those of the type (see Part)."""
-        return {"L": Spec("number", PERIOD, default=cls.defaults.get("L", 0.001),
-                          doc="control period"), **super().key_specs()}
+        return {
+            "L": Spec("number", PERIOD, default=cls.defaults.get("L", 0.001), doc="control period"),
+            **super().key_specs(),
+        }
 
     @classmethod
     def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
@@ -234,28 +249,35 @@ def resolve_mbar(field: str, value: Any, n: int) -> tuple[tuple[float, ...], ...
     """
     if isinstance(value, str):
         if value != "model":
-            raise ConfigError(field, f"unknown value {value!r}",
-                              "'model', a number, a list of n numbers or an n x n matrix")
+            raise ConfigError(
+                field, f"unknown value {value!r}", "'model', a number, a list of n numbers or an n x n matrix"
+            )
         return "model"
     if isinstance(value, (list, tuple, np.ndarray)) and any(
-            isinstance(row, (list, tuple, np.ndarray)) for row in value):
+        isinstance(row, (list, tuple, np.ndarray)) for row in value
+    ):
         rows = []
         if len(value) != n:
             raise ConfigError(field, f"matrix must have {n} rows, got {len(value)}")
         for i, row in enumerate(value):
             if not isinstance(row, (list, tuple, np.ndarray)):
-                raise ConfigError(f"{field}[{i}]", f"must be a row of {n} numbers, got "
-                                  f"{type_name(row)} {row!r}", "an n x n matrix")
+                raise ConfigError(
+                    f"{field}[{i}]",
+                    f"must be a row of {n} numbers, got {type_name(row)} {row!r}",
+                    "an n x n matrix",
+                )
             rows.append(per_dof(f"{field}[{i}]", list(row), n))
         mat = np.array(rows)
         # Eq. 30 asks for a positive definite estimate of M: a constant M̄ that is not
         # symmetric positive definite makes the time-delay estimate diverge or meaningless.
         if not np.allclose(mat, mat.T, rtol=1e-12, atol=0.0):
-            raise ConfigError(field, "matrix must be symmetric", "a symmetric positive definite "
-                              "n x n matrix")
+            raise ConfigError(field, "matrix must be symmetric", "a symmetric positive definite n x n matrix")
         if np.min(np.linalg.eigvalsh(0.5 * (mat + mat.T))) <= 0.0:
-            raise ConfigError(field, "matrix must be positive definite (an eigenvalue is <= 0)",
-                              "a symmetric positive definite n x n matrix")
+            raise ConfigError(
+                field,
+                "matrix must be positive definite (an eigenvalue is <= 0)",
+                "a symmetric positive definite n x n matrix",
+            )
     else:
         diag = per_dof(field, value, n, rng=POSITIVE)
         mat = np.diag(diag)
@@ -271,6 +293,8 @@ def as_array(values: Any, n: int | None = None, field: str = "controller") -> np
     """
     arr = np.ascontiguousarray(values, dtype=np.float64)
     if n is not None and arr.shape[:1] != (n,):
-        raise ConfigError(field, f"must have {n} entries (one per coordinate), "
-                          f"got {arr.shape[0] if arr.ndim else 'a scalar'}")
+        raise ConfigError(
+            field,
+            f"must have {n} entries (one per coordinate), got {arr.shape[0] if arr.ndim else 'a scalar'}",
+        )
     return arr

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.control.base import GAIN, GAIN_POSITIVE, Controller, PerDof, as_array, register
 from uvms.errors import ConfigError
 from uvms.parts import Layout
@@ -22,8 +23,27 @@ from uvms.validation import Spec
 NOMINAL_CHOICES = ("rigid", "full")
 
 
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
+
+
 @nb.njit(cache=True)
-def smc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+def smc_step(
+    cp: tuple[np.ndarray, ...],
+    cs: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    nn: np.ndarray,
+    gain: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """``τ = M̂(q)(q̈_d + λ ė) + n̂(q, q̇) + K sat(s/φ)``, ``s = ė + λ e``."""
     lam, K, phi, _off = cp
     n = q.shape[0]
@@ -41,7 +61,22 @@ def smc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 
 
 @nb.njit(cache=True)
-def pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+def pid_step(
+    cp: tuple[np.ndarray, ...],
+    cs: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    nn: np.ndarray,
+    gain: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """``τ = g (K_P e + K_I ∫e dt + K_D ė)`` with ∫e by the rectangle rule."""
     Kp, Ki, Kd, off = cp
     n = q.shape[0]
@@ -53,7 +88,22 @@ def pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 
 
 @nb.njit(cache=True)
-def ctc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+def ctc_step(
+    cp: tuple[np.ndarray, ...],
+    cs: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    nn: np.ndarray,
+    gain: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """Computed torque (Eq. 24–25) with the nominal model: ``τ = M̂ U + n̂``."""
     kD, kP, _off = cp
     n = q.shape[0]
@@ -74,8 +124,12 @@ def _nominal(field: str, value: Any) -> str:
 class _ModelBased(Controller):
     """A controller whose update uses its nominal model, chosen by the key ``model``."""
 
+    if TYPE_CHECKING:  # a dataclass field of every subclass
+        model: str
+
     special_specs: ClassVar[dict[str, Spec]] = {
-        "model": Spec("choice", choices=NOMINAL_CHOICES, doc="nominal model of the update")}
+        "model": Spec("choice", choices=NOMINAL_CHOICES, doc="nominal model of the update")
+    }
 
     @classmethod
     def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
@@ -88,7 +142,7 @@ class _ModelBased(Controller):
 
     @property
     def nominal(self) -> str:  # noqa: D102 - see Controller
-        return self.model  # type: ignore[attr-defined] - a field of every subclass
+        return self.model
 
 
 @register
@@ -120,9 +174,11 @@ class SMC(_ModelBased):
     tunable: ClassVar[bool] = True
     special_keys: ClassVar[tuple[str, ...]] = ("model",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "rigid"}
-    per_dof: ClassVar[dict[str, PerDof]] = {"lambda": PerDof("lam", 5.0, GAIN_POSITIVE),
-                                            "K": PerDof("K", 10.0, GAIN),
-                                            "phi": PerDof("phi", 0.1, GAIN_POSITIVE)}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        "lambda": PerDof("lam", 5.0, GAIN_POSITIVE),
+        "K": PerDof("K", 10.0, GAIN),
+        "phi": PerDof("phi", 0.1, GAIN_POSITIVE),
+    }
 
     lam: tuple[float, ...] = ()
     K: tuple[float, ...] = ()
@@ -135,8 +191,11 @@ class SMC(_ModelBased):
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """``(λ, K, φ)``."""
-        return (as_array(self.lam, n, "controller.lambda"), as_array(self.K, n, "controller.K"),
-                as_array(self.phi, n, "controller.phi"))
+        return (
+            as_array(self.lam, n, "controller.lambda"),
+            as_array(self.K, n, "controller.K"),
+            as_array(self.phi, n, "controller.phi"),
+        )
 
 
 @register
@@ -157,8 +216,9 @@ class PID(Controller):
     layout: ClassVar[Layout] = Layout(integral=lambda n: n)
     tunable: ClassVar[bool] = True
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001}
-    per_dof: ClassVar[dict[str, PerDof]] = {k: PerDof(k, v, GAIN) for k, v in
-                                            (("K_P", 100.0), ("K_I", 10.0), ("K_D", 50.0))}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        k: PerDof(k, v, GAIN) for k, v in (("K_P", 100.0), ("K_I", 10.0), ("K_D", 50.0))
+    }
 
     K_P: tuple[float, ...] = ()
     K_I: tuple[float, ...] = ()
@@ -166,9 +226,11 @@ class PID(Controller):
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """``(K_P, K_I, K_D)``."""
-        return (as_array(self.K_P, n, "controller.K_P"), as_array(self.K_I, n, "controller.K_I"),
-                as_array(self.K_D, n, "controller.K_D"))
-
+        return (
+            as_array(self.K_P, n, "controller.K_P"),
+            as_array(self.K_I, n, "controller.K_I"),
+            as_array(self.K_D, n, "controller.K_D"),
+        )
 
 
 @register
@@ -193,13 +255,11 @@ class ComputedTorque(_ModelBased):
     step: ClassVar[Any] = ctc_step
     special_keys: ClassVar[tuple[str, ...]] = ("model",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "model": "full"}
-    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN),
-                                            "k_P": PerDof("k_P", 5.0, GAIN)}
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN), "k_P": PerDof("k_P", 5.0, GAIN)}
 
     k_D: tuple[float, ...] = ()
     k_P: tuple[float, ...] = ()
     model: str = "full"
-
 
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """``(k_D, k_P)``."""

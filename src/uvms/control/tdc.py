@@ -29,21 +29,48 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.control.base import GAIN, GAIN_POSITIVE, Controller, PerDof, as_array, register, resolve_mbar
 from uvms.errors import ConfigError
 from uvms.parts import Layout
 from uvms.validation import POSITIVE, Spec
 
 #: State of the conventional TDC (one definition: offsets are packed into ``cp``).
-TDC_LAYOUT = Layout(q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n, count=1,
-                    mbar_prev=lambda n: n * n)
+TDC_LAYOUT = Layout(
+    q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n, count=1, mbar_prev=lambda n: n * n
+)
 #: State of the proposed controller: the TDC's and the integral of the PID surface.
-TDC_TSM_PID_LAYOUT = Layout(q_prev=lambda n: n, q_prev2=lambda n: n, tau_prev=lambda n: n,
-                            count=1, mbar_prev=lambda n: n * n, integral=lambda n: n)
+TDC_TSM_PID_LAYOUT = Layout(
+    q_prev=lambda n: n,
+    q_prev2=lambda n: n,
+    tau_prev=lambda n: n,
+    count=1,
+    mbar_prev=lambda n: n * n,
+    integral=lambda n: n,
+)
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True)
-def tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau):
+def tdc_core(
+    Mbar: np.ndarray,
+    use_model: bool,
+    kD: np.ndarray,
+    kP: np.ndarray,
+    off: np.ndarray,
+    cs: np.ndarray,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """Write the conventional TDC torque of Eq. 28 into ``tau`` (history not yet shifted).
 
     ``off`` are the offsets of :data:`TDC_LAYOUT`'s blocks in ``cs``.
@@ -59,10 +86,7 @@ def tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
             h = cs[tp + i]
             for j in range(n):
                 qdd_prev = (q[j] - 2.0 * cs[q1 + j] + cs[q2 + j]) * inv_l2
-                if use_model:
-                    mij = cs[mb0 + i * n + j]
-                else:
-                    mij = Mbar[i, j]
+                mij = cs[mb0 + i * n + j] if use_model else Mbar[i, j]
                 h -= mij * qdd_prev
         # + M̄ (q̈_d + k_D ė + k_P e)   (Eq. 25, 28)
         acc = 0.0
@@ -76,7 +100,9 @@ def tdc_core(Mbar, use_model, kD, kP, off, cs, L, q, qd, qr, qdr, qddr, Mn, tau)
 
 
 @nb.njit(cache=True)
-def tdc_commit(use_model, off, cs, q, Mn, tau):
+def tdc_commit(
+    use_model: bool, off: np.ndarray, cs: np.ndarray, q: np.ndarray, Mn: np.ndarray, tau: np.ndarray
+) -> None:
     """Shift the TDC history after the final torque of this sample is known."""
     n = q.shape[0]
     q1, q2, tp, count_at, mb0 = off[0], off[1], off[2], off[3], off[4]
@@ -92,7 +118,22 @@ def tdc_commit(use_model, off, cs, q, Mn, tau):
 
 
 @nb.njit(cache=True)
-def tdc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+def tdc_step(
+    cp: tuple[np.ndarray, ...],
+    cs: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    nn: np.ndarray,
+    gain: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """Conventional TDC update (Eq. 28–29)."""
     Mbar, kD, kP, flags, off = cp
     use_model = flags[0] > 0.5
@@ -101,7 +142,22 @@ def tdc_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
 
 
 @nb.njit(cache=True)
-def tdc_tsm_pid_step(cp, cs, k, t, L, q, qd, qr, qdr, qddr, Mn, nn, gain, tau):
+def tdc_tsm_pid_step(
+    cp: tuple[np.ndarray, ...],
+    cs: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    qddr: np.ndarray,
+    Mn: np.ndarray,
+    nn: np.ndarray,
+    gain: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """Proposed update (Eq. 31): TDC + ``k1 sat(s/φ) + k2 s`` with the PID surface ``s``."""
     Mbar, kD, kP, lam, phi, N1, N2, flags, off = cp
     use_model = flags[0] > 0.5
@@ -157,11 +213,11 @@ class TDC(Controller):
     special_keys: ClassVar[tuple[str, ...]] = ("M_bar",)
     special_defaults: ClassVar[dict[str, Any]] = {"L": 0.001, "M_bar": "model"}
     special_specs: ClassVar[dict[str, Spec]] = {
-        "M_bar": Spec("M_bar", POSITIVE, default="model", doc="the constant M̄ of Eq. 22")}
-    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN),
-                                            "k_P": PerDof("k_P", 5.0, GAIN)}
+        "M_bar": Spec("M_bar", POSITIVE, default="model", doc="the constant M̄ of Eq. 22")
+    }
+    per_dof: ClassVar[dict[str, PerDof]] = {"k_D": PerDof("k_D", 20.0, GAIN), "k_P": PerDof("k_P", 5.0, GAIN)}
 
-    M_bar: Any = "model"
+    M_bar: tuple[tuple[float, ...], ...] | str = "model"
     k_D: tuple[float, ...] = ()
     k_P: tuple[float, ...] = ()
 
@@ -172,12 +228,11 @@ class TDC(Controller):
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """``(M̄, k_D, k_P, [M̄ is "model"])``."""
         mb, flags = _mbar_array(self.M_bar, n)
-        return (mb, as_array(self.k_D, n, "controller.k_D"),
-                as_array(self.k_P, n, "controller.k_P"), flags)
+        return (mb, as_array(self.k_D, n, "controller.k_D"), as_array(self.k_P, n, "controller.k_P"), flags)
 
     @classmethod
     def special_fields(cls, cfg: Mapping[str, Any], n: int, prefix: str) -> dict[str, Any]:
-        """``M_bar``: a diagonal, a matrix, a scalar γ or ``"model"`` (:func:`resolve_mbar`)."""
+        """``M_bar``: a diagonal, a matrix, a scalar γ or ``"model"`` (``resolve_mbar``)."""
         return {"M_bar": resolve_mbar(f"{prefix}.M_bar", cls.default(cfg, "M_bar"), n)}
 
 
@@ -207,9 +262,12 @@ class TDCTSMPID(TDC):
     step: ClassVar[Any] = tdc_tsm_pid_step
     tunable: ClassVar[bool] = True
     per_dof: ClassVar[dict[str, PerDof]] = {
-        **TDC.per_dof, "lambda1": PerDof("lambda1", 5.0, GAIN_POSITIVE),
-        "phi": PerDof("phi", 0.1, GAIN_POSITIVE), "N1": PerDof("N1", 10.0, GAIN),
-        "N2": PerDof("N2", 10.0, GAIN)}
+        **TDC.per_dof,
+        "lambda1": PerDof("lambda1", 5.0, GAIN_POSITIVE),
+        "phi": PerDof("phi", 0.1, GAIN_POSITIVE),
+        "N1": PerDof("N1", 10.0, GAIN),
+        "N2": PerDof("N2", 10.0, GAIN),
+    }
 
     lambda1: tuple[float, ...] = ()
     phi: tuple[float, ...] = ()
@@ -223,10 +281,11 @@ class TDCTSMPID(TDC):
     def pack_gains(self, n: int) -> tuple[np.ndarray, ...]:
         """``(M̄, k_D, k_P, λ1, φ, N1, N2, [M̄ is "model"])``."""
         mb, flags = _mbar_array(self.M_bar, n)
-        vec = {k: as_array(getattr(self, k), n, f"controller.{k}")
-               for k in ("k_D", "k_P", "lambda1", "phi", "N1", "N2")}
-        return (mb, vec["k_D"], vec["k_P"], vec["lambda1"], vec["phi"], vec["N1"], vec["N2"],
-                flags)
+        vec = {
+            k: as_array(getattr(self, k), n, f"controller.{k}")
+            for k in ("k_D", "k_P", "lambda1", "phi", "N1", "N2")
+        }
+        return (mb, vec["k_D"], vec["k_P"], vec["lambda1"], vec["phi"], vec["N1"], vec["N2"], flags)
 
 
 def tde_time_constant(L: float, m_true: float, m_bar: float) -> float:

@@ -5,7 +5,7 @@ controller's update, which multiplies its tunable gains by it (for the proposed
 law, ``k1 = N1 g`` and ``k2 = N2 g``, Eq. 31; for SMC, ``K g``; for PID, every
 gain).  Any controller whose class sets ``tunable = True`` can be tuned.
 
-The tuner's compiled functions (signatures of :mod:`uvms.sim.loop`)::
+The tuner's compiled functions (signatures of ``uvms.sim.loop``)::
 
     tuner_features(tp, ts, k, t, L, q, qd, qr, qdr, x)   x: (n, features)
     tuner_kernel(data_i, x_i) -> g_i                      one evaluation per coordinate
@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import file_digest, numba_cache_depends_on
 from uvms.control.base import REGISTRY, Controller, as_array, check_keys
 from uvms.errors import ConfigError
 from uvms.fuzzy import load_fis, paper_fis
@@ -38,18 +39,42 @@ from uvms.fuzzy.table import SurfaceTable, surface_table, table_eval
 from uvms.parts import BuildContext, Layout, Part, Registry
 from uvms.validation import POSITIVE, Range, Spec
 
-__all__ = ["FUZZY_LAYOUT", "SURFACES", "TUNERS", "FuzzyGainTuner", "SurfaceTable",
-           "fuzzy_inputs", "resolve_fis", "surface_table", "table_eval"]
+__all__ = [
+    "FUZZY_LAYOUT",
+    "SURFACES",
+    "TUNERS",
+    "FuzzyGainTuner",
+    "SurfaceTable",
+    "fuzzy_inputs",
+    "resolve_fis",
+    "surface_table",
+    "table_eval",
+]
 
 #: Registry of ``controller.tuner.type`` names (``"none"`` means no tuner).
-TUNERS: Registry = Registry("tuner", "controller.tuner.type")
+TUNERS: Registry[type[FuzzyGainTuner]] = Registry("tuner", "controller.tuner.type")
 
 #: State of the fuzzy tuner.
 FUZZY_LAYOUT = Layout(integral=lambda n: n, s_prev=lambda n: n)
 
 
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
+
+
 @nb.njit(cache=True)
-def fuzzy_inputs(tp, ts, k, t, L, q, qd, qr, qdr, xin):
+def fuzzy_inputs(
+    tp: tuple[np.ndarray, ...],
+    ts: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    xin: np.ndarray,
+) -> None:
     """Fill ``xin[i] = (clip(s_i / s_scale_i), clip(ṡ_i / ṡ_scale_i))`` and update ``ts``."""
     lam, s_scale, sd_scale, off = tp
     n = q.shape[0]
@@ -75,6 +100,8 @@ _FIS_CACHE: dict[str, Any] = {}
 def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
     """Return the FIS named by ``spec`` (``"paper"`` or a .fis/.fll path), cached per process.
 
+    A file is cached by its contents: an edited file is read again.
+
     Parameters
     ----------
     spec : str
@@ -87,19 +114,26 @@ def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
     object
         The FIS (with ``compile()`` and ``evaluate()``).
     """
-    if spec in _FIS_CACHE:
-        return _FIS_CACHE[spec]
-    if spec == "paper":
-        fis = paper_fis()
-    else:
+    key: str | None = spec
+    if spec != "paper":
         if not os.path.exists(spec):
             raise ConfigError(field, f"file not found: {spec!r}", "'paper' or a .fis/.fll path")
-        fis = load_fis(spec)
+        try:  # by content: an edited file is read again, the same file under two paths once
+            key = "sha256:" + file_digest(spec)
+        except OSError:  # unreadable (a folder, no permission): load_fis says why
+            key = None
+    if key in _FIS_CACHE:
+        return _FIS_CACHE[key]
+    fis = paper_fis() if spec == "paper" else load_fis(spec)
     n_in, n_out = len(getattr(fis, "inputs", ())), len(getattr(fis, "outputs", ()))
     if n_in != 2 or n_out < 1:
-        raise ConfigError(field, f"the FIS has {n_in} inputs and {n_out} outputs",
-                          "two inputs (s, sdot) and at least one output")
-    _FIS_CACHE[spec] = fis
+        raise ConfigError(
+            field,
+            f"the FIS has {n_in} inputs and {n_out} outputs",
+            "two inputs (s, sdot) and at least one output",
+        )
+    if key is not None:
+        _FIS_CACHE[key] = fis
     return fis
 
 
@@ -136,17 +170,25 @@ class FuzzyGainTuner(Part):
     kind: ClassVar[str] = "tuner"
     type_name: ClassVar[str] = "fuzzy"
     keys: ClassVar[tuple[str, ...]] = ("fis", "lambda", "s_scale", "sdot_scale", "surface")
-    defaults: ClassVar[dict[str, Any]] = {"fis": "paper", "s_scale": 5.0, "sdot_scale": 50.0,
-                                          "surface": "exact"}
+    defaults: ClassVar[dict[str, Any]] = {
+        "fis": "paper",
+        "s_scale": 5.0,
+        "sdot_scale": 50.0,
+        "surface": "exact",
+    }
     special_specs: ClassVar[dict[str, Spec]] = {
         "fis": Spec("fis", default="paper", doc="the fuzzy system"),
-        "lambda": Spec("per_dof", Range(low=0.0, low_open=True, unit="1/s"),
-                       doc="slope of the surface fed to the FIS (default: the controller's)"),
+        "lambda": Spec(
+            "per_dof",
+            Range(low=0.0, low_open=True, unit="1/s"),
+            doc="slope of the surface fed to the FIS (default: the controller's)",
+        ),
         "s_scale": Spec("per_dof", POSITIVE, default=5.0, doc="s is divided by it, then clipped"),
-        "sdot_scale": Spec("per_dof", POSITIVE, default=50.0,
-                           doc="ṡ is divided by it, then clipped"),
-        "surface": Spec("choice", choices=SURFACES, default="exact",
-                        doc="exact Mamdani kernel, or its 401 x 401 table")}
+        "sdot_scale": Spec("per_dof", POSITIVE, default=50.0, doc="ṡ is divided by it, then clipped"),
+        "surface": Spec(
+            "choice", choices=SURFACES, default="exact", doc="exact Mamdani kernel, or its 401 x 401 table"
+        ),
+    }
     layout: ClassVar[Layout] = FUZZY_LAYOUT
     #: Features per coordinate fed to the kernel: (s, ṡ).
     features: ClassVar[int] = 2
@@ -164,12 +206,14 @@ class FuzzyGainTuner(Part):
         self.special_specs["surface"].check("controller.tuner.surface", self.surface)
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """Parameter tuple ``tp`` of :func:`fuzzy_inputs`: ``(λ, s_scale, ṡ_scale, offsets)``."""
+        """Parameter tuple ``tp`` of ``fuzzy_inputs``: ``(λ, s_scale, ṡ_scale, offsets)``."""
         n = ctx.n
-        return (as_array(self.lam, n, "controller.tuner.lambda"),
-                as_array(self.s_scale, n, "controller.tuner.s_scale"),
-                as_array(self.sdot_scale, n, "controller.tuner.sdot_scale"),
-                self.layout.offsets(n))
+        return (
+            as_array(self.lam, n, "controller.tuner.lambda"),
+            as_array(self.s_scale, n, "controller.tuner.s_scale"),
+            as_array(self.sdot_scale, n, "controller.tuner.sdot_scale"),
+            self.layout.offsets(n),
+        )
 
     def kernel(self) -> Any:
         """The FIS as ``(fn, data)``, built once per process, FIS object and surface mode.
@@ -191,7 +235,7 @@ class FuzzyGainTuner(Part):
         """Whether the kernel keeps state in its data (the FIS's ``hold`` no-fire policy)."""
         return self.surface == "exact" and getattr(self.fis, "no_fire", None) == "hold"
 
-    def kernel_data(self, ctx: BuildContext) -> tuple:
+    def kernel_data(self, ctx: BuildContext) -> tuple[tuple[np.ndarray, ...], ...]:
         """One kernel data item per coordinate, fresh for each run.
 
         A compiled FIS keeps the ``hold`` policy's last value in its data, so with that
@@ -209,20 +253,30 @@ class FuzzyGainTuner(Part):
         return tuple(out)
 
     def functions(self) -> dict[str, Callable[..., Any]]:
-        """``tuner_features`` (:func:`fuzzy_inputs`) and ``tuner_kernel`` (the FIS)."""
+        """``tuner_features`` (``fuzzy_inputs``) and ``tuner_kernel`` (the FIS)."""
         return {"tuner_features": fuzzy_inputs, "tuner_kernel": self.kernel().fn}
 
     @classmethod
-    def resolve(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller.tuner",
-                controller: Controller | None = None) -> dict[str, Any]:
+    def resolve(
+        cls,
+        cfg: Mapping[str, Any],
+        n: int,
+        prefix: str = "controller.tuner",
+        controller: Controller | None = None,
+    ) -> dict[str, Any]:
         """The table with defaults filled in (``lambda`` left to :meth:`from_config`)."""
         out = {**cls.defaults, **cfg, "type": cls.type_name}
         cls.from_config(out, n, prefix, controller=controller)
         return out
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], n: int, prefix: str = "controller.tuner",
-                    controller: Controller | None = None) -> FuzzyGainTuner:
+    def from_config(
+        cls,
+        cfg: Mapping[str, Any],
+        n: int,
+        prefix: str = "controller.tuner",
+        controller: Controller | None = None,
+    ) -> FuzzyGainTuner:
         """Build the tuner from a scenario's ``[controller.tuner]`` table.
 
         Parameters
@@ -244,26 +298,28 @@ class FuzzyGainTuner(Part):
         """
         check_keys(cfg, ("type", *cls.keys), prefix)
         if controller is not None and not controller.tunable:
-            raise ConfigError(prefix, f"controller {controller.type_name!r} has no gains to tune",
-                              "a tunable controller (" + ", ".join(
-                                  name for name, c in REGISTRY.items() if c.tunable) + ")")
+            raise ConfigError(
+                prefix,
+                f"controller {controller.type_name!r} has no gains to tune",
+                "a tunable controller (" + ", ".join(name for name, c in REGISTRY.items() if c.tunable) + ")",
+            )
         fis_name = cfg.get("fis", cls.defaults["fis"])
         if not isinstance(fis_name, str):
-            raise ConfigError(f"{prefix}.fis", f"must be a string, got {fis_name!r}",
-                              "'paper' or a .fis/.fll path")
+            raise ConfigError(
+                f"{prefix}.fis", f"must be a string, got {fis_name!r}", "'paper' or a .fis/.fll path"
+            )
         spec = cls.special_specs
         lam_default = (controller.surface_lambda if controller is not None else None) or 5.0
-        lam_value = cfg.get("lambda", list(lam_default) if isinstance(lam_default, tuple)
-                            else lam_default)
+        lam_value = cfg.get("lambda", list(lam_default) if isinstance(lam_default, tuple) else lam_default)
         return cls(
             fis=resolve_fis(fis_name, f"{prefix}.fis"),
             lam=spec["lambda"].check(f"{prefix}.lambda", lam_value, n),
-            s_scale=spec["s_scale"].check(f"{prefix}.s_scale",
-                                          cfg.get("s_scale", cls.defaults["s_scale"]), n),
-            sdot_scale=spec["sdot_scale"].check(f"{prefix}.sdot_scale",
-                                                cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n),
+            s_scale=spec["s_scale"].check(
+                f"{prefix}.s_scale", cfg.get("s_scale", cls.defaults["s_scale"]), n
+            ),
+            sdot_scale=spec["sdot_scale"].check(
+                f"{prefix}.sdot_scale", cfg.get("sdot_scale", cls.defaults["sdot_scale"]), n
+            ),
             fis_name=fis_name,
-            surface=spec["surface"].check(f"{prefix}.surface",
-                                          cfg.get("surface", cls.defaults["surface"])),
+            surface=spec["surface"].check(f"{prefix}.surface", cfg.get("surface", cls.defaults["surface"])),
         )
-

@@ -26,13 +26,20 @@ __all__ = ["DOC_FILES", "FIGURES", "check", "refresh"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 #: The files whose blocks are generated (relative to the repository root).
-DOC_FILES = ("README.md", "docs/calibration.md", "docs/fuzzy.md", "docs/simulation.md",
-             "docs/sweep.md", "docs/model.md", "docs/cli.md", "docs/architecture.md")
+DOC_FILES = (
+    "README.md",
+    "docs/calibration.md",
+    "docs/fuzzy.md",
+    "docs/simulation.md",
+    "docs/sweep.md",
+    "docs/model.md",
+    "docs/cli.md",
+    "docs/architecture.md",
+)
 
 
 def _paths(paths: Iterable[str | pathlib.Path] | None) -> list[pathlib.Path]:
-    return [pathlib.Path(p) for p in paths] if paths else \
-        [ROOT / f for f in DOC_FILES if (ROOT / f).exists()]
+    return [pathlib.Path(p) for p in paths] if paths else [ROOT / f for f in DOC_FILES if (ROOT / f).exists()]
 
 
 def _wanted(name: str, only: Iterable[str] | None) -> bool:
@@ -41,8 +48,11 @@ def _wanted(name: str, only: Iterable[str] | None) -> bool:
     return name in FIGURES and not FIGURES[name].on_demand
 
 
-def check(paths: Iterable[str | pathlib.Path] | None = None, only: Iterable[str] | None = None,
-          runs: Runs | None = None) -> list[Mismatch]:
+def check(
+    paths: Iterable[str | pathlib.Path] | None = None,
+    only: Iterable[str] | None = None,
+    runs: Runs | None = None,
+) -> list[Mismatch]:
     """Recompute the blocks of ``paths`` and return where they differ beyond tolerance.
 
     Parameters
@@ -65,8 +75,7 @@ def check(paths: Iterable[str | pathlib.Path] | None = None, only: Iterable[str]
     for path in _paths(paths):
         for block in blocks(path.read_text(encoding="utf-8")):
             if block.name not in FIGURES:
-                out.append(Mismatch(str(path), block.name, block.line, block.text, "",
-                                    "no such figure"))
+                out.append(Mismatch(str(path), block.name, block.line, block.text, "", "no such figure"))
                 continue
             if not _wanted(block.name, only):
                 continue
@@ -76,8 +85,11 @@ def check(paths: Iterable[str | pathlib.Path] | None = None, only: Iterable[str]
     return out
 
 
-def refresh(paths: Iterable[str | pathlib.Path] | None = None,
-            only: Iterable[str] | None = None, runs: Runs | None = None) -> list[str]:
+def refresh(
+    paths: Iterable[str | pathlib.Path] | None = None,
+    only: Iterable[str] | None = None,
+    runs: Runs | None = None,
+) -> list[str]:
     """Rewrite the blocks of ``paths`` from fresh runs; return the files that changed.
 
     Parameters
@@ -93,8 +105,11 @@ def refresh(paths: Iterable[str | pathlib.Path] | None = None,
     changed = []
     for path in _paths(paths):
         text = path.read_text(encoding="utf-8")
-        fresh = {b.name: render(FIGURES[b.name].make(runs)) for b in blocks(text)
-                 if b.name in FIGURES and _wanted(b.name, only)}
+        fresh = {
+            b.name: render(FIGURES[b.name].make(runs))
+            for b in blocks(text)
+            if b.name in FIGURES and _wanted(b.name, only)
+        }
         new = replace(text, fresh)
         if new != text:
             path.write_text(new, encoding="utf-8")

@@ -20,8 +20,9 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
     """
-    parser = argparse.ArgumentParser(prog="python -m uvms.docs",
-                                     description="generated result figures of the docs")
+    parser = argparse.ArgumentParser(
+        prog="python -m uvms.docs", description="generated result figures of the docs"
+    )
     parser.add_argument("action", choices=("refresh", "check"))
     parser.add_argument("files", nargs="*", help="Markdown files (default: README and docs/)")
     parser.add_argument("--only", action="append", metavar="NAME", help="these figures only")

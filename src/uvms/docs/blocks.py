@@ -49,8 +49,7 @@ class Num:
             return _significant(self.value, int(self.fmt[3:]))
         text = format(self.value, self.fmt)
         # 1.4e-05 -> 1.4e-5: the form the docs use
-        return re.sub(r"e([+-])0*(\d)", lambda m: f"e{'' if m.group(1) == '+' else '-'}{m.group(2)}",
-                      text)
+        return re.sub(r"e([+-])0*(\d)", lambda m: f"e{'' if m.group(1) == '+' else '-'}{m.group(2)}", text)
 
 
 def _significant(x: float, n: int) -> str:
@@ -102,12 +101,12 @@ class Block:
 
 def blocks(text: str) -> list[Block]:
     """Every generated block of a Markdown text, in order."""
-    return [Block(m.group(1), m.group(2), text.count("\n", 0, m.start()) + 1)
-            for m in _BLOCK.finditer(text)]
+    return [Block(m.group(1), m.group(2), text.count("\n", 0, m.start()) + 1) for m in _BLOCK.finditer(text)]
 
 
 def replace(text: str, fresh: dict[str, str]) -> str:
     """The text with the blocks named in ``fresh`` rewritten (others kept)."""
+
     def sub(m: re.Match[str]) -> str:
         name = m.group(1)
         body = fresh.get(name, m.group(2))
@@ -142,8 +141,10 @@ class Mismatch:
     why: str
 
     def __str__(self) -> str:
-        return (f"{self.path}:{self.line}: {self.name}: the file says {self.committed!r}, "
-                f"the code gives {self.fresh!r} ({self.why})")
+        return (
+            f"{self.path}:{self.line}: {self.name}: the file says {self.committed!r}, "
+            f"the code gives {self.fresh!r} ({self.why})"
+        )
 
 
 def _unit(token: str) -> float:
@@ -167,11 +168,11 @@ def compare(committed: str, parts: Sequence[str | Num]) -> tuple[str, str, str] 
     a_nums, b_nums = _NUMBER.findall(committed), _NUMBER.findall(fresh)
     a_words, b_words = _NUMBER.split(committed), _NUMBER.split(fresh)
     if a_words != b_words or len(a_nums) != len(b_nums):
-        for x, y in zip(a_words, b_words):
+        for x, y in zip(a_words, b_words, strict=False):
             if x != y:
                 return x.strip() or committed, y.strip() or fresh, "the text differs"
         return committed, fresh, "the text differs"
-    for a, b, tol in zip(a_nums, b_nums, tols):
+    for a, b, tol in zip(a_nums, b_nums, tols, strict=True):
         allowed = tol if tol is not None else _unit(a)
         if not math.isclose(float(a), float(b), rel_tol=0.0, abs_tol=allowed * (1 + 1e-9)):
             return a, b, f"differs by {abs(float(a) - float(b)):.3g}, allowed {allowed:.3g}"

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -62,11 +62,15 @@ class Figure:
 FIGURES: dict[str, Figure] = {}
 
 
-def figure(name: str, *, on_demand: bool = False, command: str = "") -> Callable:
+def figure(
+    name: str, *, on_demand: bool = False, command: str = ""
+) -> Callable[[Callable[[Runs], Parts]], Callable[[Runs], Parts]]:
     """Register ``make(runs) -> parts`` as the figure of block ``name``."""
+
     def deco(make: Callable[[Runs], Parts]) -> Callable[[Runs], Parts]:
         FIGURES[name] = Figure(name, make, on_demand, command)
         return make
+
     return deco
 
 
@@ -74,7 +78,7 @@ class Runs:
     """Runs by (scenario, overrides), each run once per refresh or check."""
 
     def __init__(self) -> None:
-        self._cache: dict[tuple, Any] = {}
+        self._cache: dict[tuple[Any, ...], Any] = {}
 
     def __call__(self, scenario: str, **overrides: Any) -> Any:
         """``uvms.run(scenario, overrides)``, cached."""
@@ -110,47 +114,59 @@ def _chaotic(t: float, spread: float) -> Parts:
     """``5.156 s (±0.002 s for 1e-12 in q0)``: the time and its sensitivity."""
     unit = 1e-3
     tol = max(spread, unit)
-    return [Num(t, ".3f", tol=tol), " s (±", Num(max(spread, unit), ".1g", tol=10 * tol),
-            " s for a 1e-12 change of q0)"]
+    return [
+        Num(t, ".3f", tol=tol),
+        " s (±",
+        Num(max(spread, unit), ".1g", tol=10 * tol),
+        " s for a 1e-12 change of q0)",
+    ]
 
 
 def _metric(res: Any, name: str) -> list[float]:
     return [res.metrics["dofs"][c][name] for c in res.names]
 
 
-def _row(values: Sequence[float], fmt: str = "sig2") -> Parts:
+def _row(values: Iterable[float], fmt: str = "sig2") -> Parts:
     out: Parts = []
     for i, v in enumerate(values):
         out += ([", "] if i else []) + [Num(v, fmt)]
     return out
 
 
-SHIPPED = ("paper-fig9-smc", "paper-tdc", "paper-fig10", "paper-fig11",
-           "paper-fig10-calibrated", "paper-fig11-calibrated")
+SHIPPED = (
+    "paper-fig9-smc",
+    "paper-tdc",
+    "paper-fig10",
+    "paper-fig11",
+    "paper-fig10-calibrated",
+    "paper-fig11-calibrated",
+)
 
 
 @figure("readme.divergence")
 def _readme_divergence(runs: Runs) -> Parts:
     t10, s10 = runs.divergence("paper-fig10")
     t11, s11 = runs.divergence("paper-fig11")
-    return (["`paper-fig10` at t = "] + _chaotic(t10, s10) + [", `paper-fig11` at t = "]
-            + _chaotic(t11, s11))
+    return ["`paper-fig10` at t = "] + _chaotic(t10, s10) + [", `paper-fig11` at t = "] + _chaotic(t11, s11)
 
 
 @figure("calibration.shipped")
 def _shipped(runs: Runs) -> Parts:
-    out: Parts = ["\n| scenario | outcome | RMSE after 5 s | max error after 5 s |\n"
-                  "|---|---|---|---|\n"]
+    out: Parts = ["\n| scenario | outcome | RMSE after 5 s | max error after 5 s |\n|---|---|---|---|\n"]
     for name in SHIPPED:
         res = runs(name)
         if res.diverged:
             t, spread = runs.divergence(name)
             out += [f"| `{name}` | diverges at "] + _chaotic(t, spread) + [" | — | — |\n"]
             continue
-        outcome = "completes" if "calibrated" in name or name == "paper-tdc" else \
-            "completes, does not track"
-        out += [f"| `{name}` | {outcome} | "] + _row(_metric(res, "rmse_after_transient")) \
-            + [" | "] + _row(_metric(res, "max_abs_error_after_transient")) + [" |\n"]
+        outcome = "completes" if "calibrated" in name or name == "paper-tdc" else "completes, does not track"
+        out += (
+            [f"| `{name}` | {outcome} | "]
+            + _row(_metric(res, "rmse_after_transient"))
+            + [" | "]
+            + _row(_metric(res, "max_abs_error_after_transient"))
+            + [" |\n"]
+        )
     return out
 
 
@@ -158,28 +174,40 @@ def _shipped(runs: Runs) -> Parts:
 def _settling(runs: Runs) -> Parts:
     a = _metric(runs("paper-fig10-calibrated"), "settling_time")
     b = _metric(runs("paper-fig11-calibrated"), "settling_time")
-    return _row(a, "sig3") + [" s at L = 1 ms and "] + _row(b, "sig3") + \
-        [" s at L = 7 ms with the disturbances"]
+    return (
+        _row(a, "sig3") + [" s at L = 1 ms and "] + _row(b, "sig3") + [" s at L = 7 ms with the disturbances"]
+    )
 
 
 @figure("calibration.literal")
 def _literal(runs: Runs) -> Parts:
     out: Parts = ["\n| scenario | outcome | per coordinate (x, z, pitch, joint) |\n|---|---|---|\n"]
-    labels = {"paper-fig9-smc": "`paper-fig9-smc` (rigid-body SMC, λ = 5, K = 10, φ = 0.1)",
-              "paper-tdc": "`paper-tdc` (conventional TDC, Eq. 35)",
-              "paper-fig10": "`paper-fig10` (proposed, Eq. 35, L = 1 ms)",
-              "paper-fig11": "`paper-fig11` (proposed, L = 7 ms, Q_d, m_l(t))"}
+    labels = {
+        "paper-fig9-smc": "`paper-fig9-smc` (rigid-body SMC, λ = 5, K = 10, φ = 0.1)",
+        "paper-tdc": "`paper-tdc` (conventional TDC, Eq. 35)",
+        "paper-fig10": "`paper-fig10` (proposed, Eq. 35, L = 1 ms)",
+        "paper-fig11": "`paper-fig11` (proposed, L = 7 ms, Q_d, m_l(t))",
+    }
     for name, label in labels.items():
         res = runs(name, **STUDY)
         if res.diverged:
             t, spread = runs.divergence(name, **STUDY)
-            out += [f"| {label} | diverges at "] + _chaotic(t, spread) + \
-                [" | RMSE before that "] + _row(_metric(res, "rmse"), "sig3") + [" |\n"]
+            out += (
+                [f"| {label} | diverges at "]
+                + _chaotic(t, spread)
+                + [" | RMSE before that "]
+                + _row(_metric(res, "rmse"), "sig3")
+                + [" |\n"]
+            )
         else:
             outcome = "completes, does not track" if name == "paper-fig9-smc" else "completes"
-            out += [f"| {label} | {outcome} | RMSE "] + _row(_metric(res, "rmse"), "sig3") + \
-                ["; max after 5 s "] + _row(_metric(res, "max_abs_error_after_transient"),
-                                            "sig3") + [" |\n"]
+            out += (
+                [f"| {label} | {outcome} | RMSE "]
+                + _row(_metric(res, "rmse"), "sig3")
+                + ["; max after 5 s "]
+                + _row(_metric(res, "max_abs_error_after_transient"), "sig3")
+                + [" |\n"]
+            )
     return out
 
 
@@ -195,22 +223,32 @@ def _outcome(runs: Runs, name: str, **over: Any) -> Parts:
 def _mbar33(runs: Runs) -> Parts:
     from uvms.control import tde_time_constant
 
-    out: Parts = ["\n| L | `M̄33` | `T_TDE` (pitch) | outcome | pitch RMSE after 5 s "
-                  "| z RMSE after 5 s |\n|---|---|---|---|---|---|\n"]
+    out: Parts = [
+        "\n| L | `M̄33` | `T_TDE` (pitch) | outcome | pitch RMSE after 5 s "
+        "| z RMSE after 5 s |\n|---|---|---|---|---|---|\n"
+    ]
     m_pitch = _diag_m0()[2]
     for L in (0.001, 0.007):
         for m33 in (0.1, 1.0, 10.0, 100.0, 850.0):
             over = {**STUDY, "controller.L": L, "controller.M_bar": [0.7, 0.7, m33, 0.1]}
             res = runs("paper-fig10", **over)
-            row: Parts = [f"| {L * 1000:g} ms | {m33:g} | ",
-                          Num(tde_time_constant(L, m_pitch, m33), "sig3"), " s | "]
+            row: Parts = [
+                f"| {L * 1000:g} ms | {m33:g} | ",
+                Num(tde_time_constant(L, m_pitch, m33), "sig3"),
+                " s | ",
+            ]
             row += _outcome(runs, "paper-fig10", **over)
             if res.diverged:
                 row += [" | — | — |\n"]
             else:
                 rm = res.metrics["dofs"]
-                row += [" | ", Num(rm["pitch"]["rmse_after_transient"], "sig2"), " | ",
-                        Num(rm["z"]["rmse_after_transient"], "sig2"), " |\n"]
+                row += [
+                    " | ",
+                    Num(rm["pitch"]["rmse_after_transient"], "sig2"),
+                    " | ",
+                    Num(rm["z"]["rmse_after_transient"], "sig2"),
+                    " |\n",
+                ]
             out += row
     return out
 
@@ -223,8 +261,9 @@ def _diag_m0() -> np.ndarray:
 
 @figure("calibration.margin")
 def _margin(runs: Runs) -> Parts:
-    out: Parts = ["\n| L | outcome | x | z | pitch | joint | joint settling |\n"
-                  "|---|---|---|---|---|---|---|\n"]
+    out: Parts = [
+        "\n| L | outcome | x | z | pitch | joint | joint settling |\n|---|---|---|---|---|---|---|\n"
+    ]
     for L in (0.001, 0.003, 0.005, 0.007, 0.010, 0.015, 0.020, 0.030):
         over = {**STUDY, "controller.L": L}
         res = runs("paper-fig11-calibrated", **over)
@@ -242,20 +281,32 @@ def _margin(runs: Runs) -> Parts:
 
 @figure("calibration.measured")
 def _measured(runs: Runs) -> Parts:
-    out: Parts = ["\n| scenario | coord. | RMSE | RMSE after 5 s | max after 5 s "
-                  "| settling (2 cm / 0.02 rad) | max \\|τ\\| |\n|---|---|---|---|---|---|---|\n"]
-    for name, label in (("paper-fig10-calibrated", "fig10-calibrated (L = 1 ms)"),
-                        ("paper-fig11-calibrated", "fig11-calibrated (L = 7 ms, Q_d, m_l(t))")):
+    out: Parts = [
+        "\n| scenario | coord. | RMSE | RMSE after 5 s | max after 5 s "
+        "| settling (2 cm / 0.02 rad) | max \\|τ\\| |\n|---|---|---|---|---|---|---|\n"
+    ]
+    for name, label in (
+        ("paper-fig10-calibrated", "fig10-calibrated (L = 1 ms)"),
+        ("paper-fig11-calibrated", "fig11-calibrated (L = 7 ms, Q_d, m_l(t))"),
+    ):
         res = runs(name, **STUDY)
         tau = np.max(np.abs(res.tau), axis=0)
         for i, c in enumerate(res.names):
             m = res.metrics["dofs"][c]
             unit = "kN" if i < 2 else "kN m"
-            out += [f"| {label if i == 0 else ''} | {c} | ", Num(m["rmse"], "sig2"), " | ",
-                    Num(m["rmse_after_transient"], "sig2"), " | ",
-                    Num(m["max_abs_error_after_transient"], "sig2"), " | ",
-                    Num(m["settling_time"], "sig3"), " s | ", Num(tau[i] / 1000, "sig3"),
-                    f" {unit} |\n"]
+            out += [
+                f"| {label if i == 0 else ''} | {c} | ",
+                Num(m["rmse"], "sig2"),
+                " | ",
+                Num(m["rmse_after_transient"], "sig2"),
+                " | ",
+                Num(m["max_abs_error_after_transient"], "sig2"),
+                " | ",
+                Num(m["settling_time"], "sig3"),
+                " s | ",
+                Num(tau[i] / 1000, "sig3"),
+                f" {unit} |\n",
+            ]
     return out
 
 
@@ -282,18 +333,21 @@ def _spectral(runs: Runs) -> Parts:
 
     base = paper_4dof()
     d0 = np.diag(base.mass_matrix(np.zeros(4)))
-    cases = (("literal (0.7, 0.7, 0.1, 0.1)", np.diag([0.7, 0.7, 0.1, 0.1])),
-             ("(0.7, 0.7, 100, 0.1)", np.diag([0.7, 0.7, 100.0, 0.1])),
-             ("(0.7, 0.7, 1000, 1)", np.diag([0.7, 0.7, 1000.0, 1.0])),
-             ("diag M(0)", np.diag(d0)), ("½ diag M(0)", np.diag(d0 / 2)),
-             ("(60, 60, 850, 3) (calibrated)", np.diag([60.0, 60.0, 850.0, 3.0])),
-             ("full M(q = 0) (constant)", base.mass_matrix(np.zeros(4))))
+    cases = (
+        ("literal (0.7, 0.7, 0.1, 0.1)", np.diag([0.7, 0.7, 0.1, 0.1])),
+        ("(0.7, 0.7, 100, 0.1)", np.diag([0.7, 0.7, 100.0, 0.1])),
+        ("(0.7, 0.7, 1000, 1)", np.diag([0.7, 0.7, 1000.0, 1.0])),
+        ("diag M(0)", np.diag(d0)),
+        ("½ diag M(0)", np.diag(d0 / 2)),
+        ("(60, 60, 850, 3) (calibrated)", np.diag([60.0, 60.0, 850.0, 3.0])),
+        ("full M(q = 0) (constant)", base.mass_matrix(np.zeros(4))),
+    )
     out: Parts = ["\n| `M̄` | max spectral radius | samples to forget by 1/e |\n|---|---|---|\n"]
     for label, mbar in cases:
         rho = _spectral_radius(mbar)
         forget: Parts = ["—"] if rho >= 1 else [Num(-1.0 / math.log(rho), "sig3")]
-        out += [f"| {label} | ", Num(rho, ".4f")] + \
-            ([" (unstable)"] if rho >= 1 else []) + [" | "] + forget + [" |\n"]
+        cells: Parts = [f"| {label} | ", Num(rho, ".4f")]
+        out += cells + ([" (unstable)"] if rho >= 1 else []) + [" | "] + forget + [" |\n"]
     return out
 
 
@@ -315,17 +369,18 @@ def _literal_n(mbar: Sequence[float]) -> list[float]:
 @figure("calibration.search")
 def _search(runs: Runs) -> Parts:
     out: Parts = ["\n| `M̄` | `N1 = N2` | fig10 | fig11 |\n|---|---|---|---|\n"]
-    for label, mbar in (("literal", [0.7, 0.7, 0.1, 0.1]), ("(0.7, 0.7, 100, 0.1)",
-                                                              [0.7, 0.7, 100.0, 0.1]),
-                        ("(122, 122, 1700, 5)", [122.0, 122.0, 1700.0, 5.0]),
-                        ("(60, 60, 850, 3)", CALIBRATED_MBAR)):
+    for label, mbar in (
+        ("literal", [0.7, 0.7, 0.1, 0.1]),
+        ("(0.7, 0.7, 100, 0.1)", [0.7, 0.7, 100.0, 0.1]),
+        ("(122, 122, 1700, 5)", [122.0, 122.0, 1700.0, 5.0]),
+        ("(60, 60, 850, 3)", CALIBRATED_MBAR),
+    ):
         for n_label, n in (("10", 10.0), ("100", 100.0), ("N/M̄ as literal", _literal_n(mbar))):
             if label == "literal" and n_label == "N/M̄ as literal":
                 continue  # the same as N = 10
             row: Parts = [f"| {label} | {n_label} |"]
             for base in ("paper-fig10", "paper-fig11"):
-                over = {**STUDY, "controller.M_bar": mbar, "controller.N1": n,
-                        "controller.N2": n}
+                over = {**STUDY, "controller.M_bar": mbar, "controller.N1": n, "controller.N2": n}
                 res = runs(base, **over)
                 row += [" "]
                 if res.diverged:
@@ -340,11 +395,11 @@ def _search(runs: Runs) -> Parts:
 
 @figure("calibration.smc_full")
 def _smc_full(runs: Runs) -> Parts:
-    a = _metric(runs("paper-fig9-smc", **STUDY, **{"controller.model": "full"}),
-                "rmse_after_transient")
-    b = _metric(runs("paper-fig9-smc", **STUDY, **{"controller.model": "full",
-                                                   "controller.L": 0.007}),
-                "rmse_after_transient")
+    a = _metric(runs("paper-fig9-smc", **STUDY, **{"controller.model": "full"}), "rmse_after_transient")
+    b = _metric(
+        runs("paper-fig9-smc", **STUDY, **{"controller.model": "full", "controller.L": 0.007}),
+        "rmse_after_transient",
+    )
     return _row(a) + [" (L = 1 ms; "] + _row(b) + [" at 7 ms)"]
 
 
@@ -362,11 +417,18 @@ def _exact_fis(runs: Runs) -> Parts:
     exact = runs("paper-fig11-calibrated", **{**STUDY, "controller.tuner.surface": "exact"})
     tv = [float(total_variation(r.tau[:, 3])) for r in (exact, table)]
     m = exact.metrics["dofs"]
-    return (["total variation of the joint torque ", Num(tv[0], "sig2"), " vs ",
-             Num(tv[1], "sig2"), " N m) and its error after 5 s grows to ",
-             Num(m["joint"]["rmse_after_transient"], "sig2"), " rad RMS (max ",
-             Num(m["joint"]["max_abs_error_after_transient"], "sig2"), "); x, z, pitch: "]
-            + _row([m[c]["rmse_after_transient"] for c in ("x", "z", "pitch")]))
+    text: Parts = [
+        "total variation of the joint torque ",
+        Num(tv[0], "sig2"),
+        " vs ",
+        Num(tv[1], "sig2"),
+        " N m) and its error after 5 s grows to ",
+        Num(m["joint"]["rmse_after_transient"], "sig2"),
+        " rad RMS (max ",
+        Num(m["joint"]["max_abs_error_after_transient"], "sig2"),
+        "); x, z, pitch: ",
+    ]
+    return text + _row([m[c]["rmse_after_transient"] for c in ("x", "z", "pitch")])
 
 
 @figure("calibration.model0")
@@ -376,11 +438,19 @@ def _model0(runs: Runs) -> Parts:
     model = paper_4dof()
     d = np.diag(model.mass_matrix(np.zeros(4)))
     h = model.restoring(np.zeros(4))
-    p = dict(zip(model.param_names, model.p))
-    return (["`diag M = ("] + _row(d, "sig4")
-            + [")` (kg, kg, kg m², kg m²; `I_v = (8/15)πρ l_v⁵ = ", Num(p["I_v"], ".1f"),
-               "` dominates pitch), and the net buoyancy is `h_z = ", Num(h[1] / 1000, ".1f"),
-               " kN`"])
+    p = dict(zip(model.param_names, model.p, strict=True))
+    head: Parts = ["`diag M = ("]
+    return (
+        head
+        + _row(d, "sig4")
+        + [
+            ")` (kg, kg, kg m², kg m²; `I_v = (8/15)πρ l_v⁵ = ",
+            Num(p["I_v"], ".1f"),
+            "` dominates pitch), and the net buoyancy is `h_z = ",
+            Num(h[1] / 1000, ".1f"),
+            " kN`",
+        ]
+    )
 
 
 @figure("calibration.tde_table")
@@ -389,12 +459,17 @@ def _tde_table(runs: Runs) -> Parts:
 
     d = _diag_m0()
     lit = (0.7, 0.7, 0.1, 0.1)
-    out: Parts = ["\n| coordinate | `M_ii / M̄_ii` | `T_TDE` at L = 1 ms | at L = 7 ms |\n"
-                  "|---|---|---|---|\n"]
+    out: Parts = ["\n| coordinate | `M_ii / M̄_ii` | `T_TDE` at L = 1 ms | at L = 7 ms |\n|---|---|---|---|\n"]
     for label, i in (("x, z", 0), ("pitch", 2), ("joint", 3)):
-        out += [f"| {label} | ", Num(d[i] / lit[i], "sig3"), " | ",
-                Num(tde_time_constant(0.001, d[i], lit[i]), "sig3"), " s | ",
-                Num(tde_time_constant(0.007, d[i], lit[i]), "sig3"), " s |\n"]
+        out += [
+            f"| {label} | ",
+            Num(d[i] / lit[i], "sig3"),
+            " | ",
+            Num(tde_time_constant(0.001, d[i], lit[i]), "sig3"),
+            " s | ",
+            Num(tde_time_constant(0.007, d[i], lit[i]), "sig3"),
+            " s |\n",
+        ]
     return out
 
 
@@ -421,9 +496,13 @@ def _readme_tde(runs: Runs) -> Parts:
     from uvms.control import tde_time_constant
 
     m33 = _diag_m0()[2]
-    return ["`M33 = ", Num(m33, "sig3"), " kg m²` the time-delay estimator forgets its error "
-            "with a time constant `L·M33/M̄33 = ", Num(tde_time_constant(0.001, m33, 0.1), "sig3"),
-            " s`"]
+    return [
+        "`M33 = ",
+        Num(m33, "sig3"),
+        " kg m²` the time-delay estimator forgets its error with a time constant `L·M33/M̄33 = ",
+        Num(tde_time_constant(0.001, m33, 0.1), "sig3"),
+        " s`",
+    ]
 
 
 @figure("readme.buoyancy")
@@ -438,11 +517,16 @@ def _sim_substeps(runs: Runs) -> Parts:
     out: Parts = []
     for name in ("paper-fig10-calibrated", "paper-fig11-calibrated"):
         ref = runs(name, **{"sim.substeps": 16})
-        diffs = [float(np.max(np.abs(runs(name, **{"sim.substeps": k}).q - ref.q)))
-                 for k in (1, 2, 4)]
+        diffs = [float(np.max(np.abs(runs(name, **{"sim.substeps": k}).q - ref.q))) for k in (1, 2, 4)]
         out += [f"`{name}` differs by at most " if not out else f"; `{name}` by "]
-        out += [Num(diffs[0], "sig2"), " (1 sub-step), ", Num(diffs[1], "sig2"), " (2) and ",
-                Num(diffs[2], "sig2"), " (4) in q"]
+        out += [
+            Num(diffs[0], "sig2"),
+            " (1 sub-step), ",
+            Num(diffs[1], "sig2"),
+            " (2) and ",
+            Num(diffs[2], "sig2"),
+            " (4) in q",
+        ]
     return out
 
 
@@ -451,8 +535,7 @@ def _fig10_substeps(runs: Runs) -> Parts:
     a = runs("paper-fig10", **{"sim.substeps": 4})
     b = runs("paper-fig10", **{"sim.substeps": 16})
     k = int(np.searchsorted(a.t, 5.0))
-    return ["differ by ", Num(float(np.max(np.abs(a.q[:k] - b.q[:k]))), "sig2"),
-            " rad over the first 5 s"]
+    return ["differ by ", Num(float(np.max(np.abs(a.q[:k] - b.q[:k]))), "sig2"), " rad over the first 5 s"]
 
 
 @figure("simulation.table_error")
@@ -467,17 +550,27 @@ def _table_error(runs: Runs) -> Parts:
     exact = np.asarray(fis.evaluate(x[:, 0], x[:, 1]), dtype=float)
     approx = np.array([table_eval(table.data, xi) for xi in x])
     d = approx - exact
-    return ["largest difference ", Num(float(np.max(np.abs(d))), "sig2"), " and RMS ",
-            Num(float(np.sqrt(np.mean(d**2))), "sig2")]
+    return [
+        "largest difference ",
+        Num(float(np.max(np.abs(d))), "sig2"),
+        " and RMS ",
+        Num(float(np.sqrt(np.mean(d**2))), "sig2"),
+    ]
 
 
 @figure("calibration.calibrated_radius")
 def _calibrated_radius(runs: Runs) -> Parts:
     rho = _spectral_radius(np.diag(CALIBRATED_MBAR))
     lit = _spectral_radius(np.diag([0.7, 0.7, 0.1, 0.1]))
-    return ["at most ", Num(rho, "sig2"), " over all angles and `m_l ∈ [15, 25]` kg (`T_TDE` ≈ ",
-            Num(-1.0 / math.log(rho), "sig2"), " samples instead of ", Num(-1.0 / math.log(lit),
-                                                                          "sig3"), ")"]
+    return [
+        "at most ",
+        Num(rho, "sig2"),
+        " over all angles and `m_l ∈ [15, 25]` kg (`T_TDE` ≈ ",
+        Num(-1.0 / math.log(rho), "sig2"),
+        " samples instead of ",
+        Num(-1.0 / math.log(lit), "sig3"),
+        ")",
+    ]
 
 
 @figure("calibration.displaced")
@@ -491,9 +584,15 @@ def _displaced(runs: Runs) -> Parts:
 @figure("calibration.sliding_ratio")
 def _sliding_ratio(runs: Runs) -> Parts:
     d = _diag_m0()
-    return ["With `N1 = N2 = 10` that is ", Num(10 / 0.7, "sig3"), " s⁻¹ on x, z and ",
-            Num(10 / 0.1, "sig3"), " s⁻¹ on pitch and joint for the literal `M̄`, and almost "
-            "nothing (", Num(10 / d[0], "sig1"), " s⁻¹ on x, z) for `M̄ ≈ M`"]
+    return [
+        "With `N1 = N2 = 10` that is ",
+        Num(10 / 0.7, "sig3"),
+        " s⁻¹ on x, z and ",
+        Num(10 / 0.1, "sig3"),
+        " s⁻¹ on pitch and joint for the literal `M̄`, and almost nothing (",
+        Num(10 / d[0], "sig1"),
+        " s⁻¹ on x, z) for `M̄ ≈ M`",
+    ]
 
 
 def _k_fuzz_range(res: Any, until: float) -> tuple[float, float]:
@@ -507,16 +606,24 @@ def _claim2(runs: Runs) -> Parts:
     res = runs("paper-fig10-calibrated", **STUDY)
     worst = max(_metric(res, "max_abs_error_after_transient"))
     lo, hi = _k_fuzz_range(res, 5.0)
-    return ["the largest error after the transient is ", Num(worst * 1000, "sig2"),
-            " mm (heave). Heave carries the 1 m initial error and settles in ",
-            Num(res.metrics["dofs"]["z"]["settling_time"], "sig2"), " s. `k_fuzz` varies "
-            "between ", Num(lo, "sig2"), " and ", Num(hi, "sig2"), " during the transient"]
+    return [
+        "the largest error after the transient is ",
+        Num(worst * 1000, "sig2"),
+        " mm (heave). Heave carries the 1 m initial error and settles in ",
+        Num(res.metrics["dofs"]["z"]["settling_time"], "sig2"),
+        " s. `k_fuzz` varies between ",
+        Num(lo, "sig2"),
+        " and ",
+        Num(hi, "sig2"),
+        " during the transient",
+    ]
 
 
-def _pairs(a: Sequence[float], b: Sequence[float], names: Sequence[str], fmt: str = "sig2",
-           unit: str = "") -> Parts:
+def _pairs(
+    a: Sequence[float], b: Sequence[float], names: Sequence[str], fmt: str = "sig2", unit: str = ""
+) -> Parts:
     out: Parts = []
-    for i, (x, y, c) in enumerate(zip(a, b, names)):
+    for i, (x, y, c) in enumerate(zip(a, b, names, strict=True)):
         out += ([", "] if i else []) + [f"{c} ", Num(x, fmt), " vs ", Num(y, fmt), unit]
     return out
 
@@ -527,11 +634,19 @@ def _claim3(runs: Runs) -> Parts:
     one = runs("paper-fig11-calibrated", **STUDY, **{"controller.L": 0.001})
     calm = runs("paper-fig10-calibrated", **STUDY)
     e7 = _metric(seven, "max_abs_error_after_transient")
-    return (["errors after 5 s stay below ", Num(max(e7[:2]) * 1000, "sig2"), " mm / ",
-             Num(max(e7[2:]), "sig2"), " rad. With the same disturbances at L = 1 ms the "
-             "errors after 5 s are close to the undisturbed L = 1 ms run ("]
-            + _pairs(_metric(one, "rmse_after_transient"), _metric(calm, "rmse_after_transient"),
-                     one.names) + [")"])
+    head: Parts = [
+        "errors after 5 s stay below ",
+        Num(max(e7[:2]) * 1000, "sig2"),
+        " mm / ",
+        Num(max(e7[2:]), "sig2"),
+        " rad. With the same disturbances at L = 1 ms the "
+        "errors after 5 s are close to the undisturbed L = 1 ms run (",
+    ]
+    return (
+        head
+        + _pairs(_metric(one, "rmse_after_transient"), _metric(calm, "rmse_after_transient"), one.names)
+        + [")"]
+    )
 
 
 @figure("calibration.claim3_slower")
@@ -542,24 +657,44 @@ def _claim3_slower(runs: Runs) -> Parts:
     r7, r1 = _metric(seven, "rmse_after_transient"), _metric(one, "rmse_after_transient")
     idx = (0, 2, 3)  # x, pitch, joint
     ratios = [r7[i] / r1[i] for i in idx]
-    return (["settling "] + _pairs([s7[i] for i in idx], [s1[i] for i in idx],
-                                   ["x", "pitch", "joint"], "sig3", " s")
-            + [" (same disturbances at both L), and ", Num(min(ratios), "sig2"), "–",
-               Num(max(ratios), "sig2"), "× larger errors after 5 s ("]
-            + _pairs([r7[i] for i in idx], [r1[i] for i in idx], ["x", "pitch", "joint"])
-            + ["); not for heave, which settles in ", Num(s7[1], "sig3"), " vs ",
-               Num(s1[1], "sig3"), " s with a residual of ", Num(r7[1], "sig2"), " vs ",
-               Num(r1[1], "sig2")])
+    return (
+        ["settling "]
+        + _pairs([s7[i] for i in idx], [s1[i] for i in idx], ["x", "pitch", "joint"], "sig3", " s")
+        + [
+            " (same disturbances at both L), and ",
+            Num(min(ratios), "sig2"),
+            "–",
+            Num(max(ratios), "sig2"),
+            "× larger errors after 5 s (",
+        ]
+        + _pairs([r7[i] for i in idx], [r1[i] for i in idx], ["x", "pitch", "joint"])
+        + [
+            "); not for heave, which settles in ",
+            Num(s7[1], "sig3"),
+            " vs ",
+            Num(s1[1], "sig3"),
+            " s with a residual of ",
+            Num(r7[1], "sig2"),
+            " vs ",
+            Num(r1[1], "sig2"),
+        ]
+    )
 
 
-REGION_SPEC = {"base": "paper-fig10", "seed": 1,
-               "metrics": ["rmse_after_transient_*", "max_abs_error_*", "diverged"],
-               "grid": {"controller.L": {"logspace": [0.0005, 0.02, 6]},
-                        "controller.M_bar": {"scale": [0.1, 1, 10, 100, 1000, 10000]}}}
+REGION_SPEC = {
+    "base": "paper-fig10",
+    "seed": 1,
+    "metrics": ["rmse_after_transient_*", "max_abs_error_*", "diverged"],
+    "grid": {
+        "controller.L": {"logspace": [0.0005, 0.02, 6]},
+        "controller.M_bar": {"scale": [0.1, 1, 10, 100, 1000, 10000]},
+    },
+}
 
 
-@figure("sweep.region", on_demand=True,
-        command="python -m uvms.docs refresh --only sweep.region docs/sweep.md")
+@figure(
+    "sweep.region", on_demand=True, command="python -m uvms.docs refresh --only sweep.region docs/sweep.md"
+)
 def _sweep_region(runs: Runs) -> Parts:
     """The success map of docs/sweep.md's ``region.toml`` (36 runs on every local core)."""
     import tempfile
@@ -568,17 +703,27 @@ def _sweep_region(runs: Runs) -> Parts:
 
     with tempfile.TemporaryDirectory() as tmp:
         run_sweep(REGION_SPEC, f"{tmp}/region")
-        rep = make_report(f"{tmp}/region", f"{tmp}/report",
-                          success="rmse_after_transient_pitch<=0.05", plots=False)
+        rep = make_report(
+            f"{tmp}/region", f"{tmp}/report", success="rmse_after_transient_pitch<=0.05", plots=False
+        )
     assert rep.success_map is not None
-    table = "\n".join(line.rstrip() for line in rep.success_map.to_string(
-        float_format=lambda v: f"{v:.2f}").splitlines())
+    table = "\n".join(
+        line.rstrip() for line in rep.success_map.to_string(float_format=lambda v: f"{v:.2f}").splitlines()
+    )
     return ["\n```\n", table, "\n```\n"]
 
 
 @figure("calibration.smc_rates")
 def _smc_rates(runs: Runs) -> Parts:
     d = _diag_m0()
-    return ["`K/M = ", Num(10 / d[1], "sig1"), " m/s²` in heave (`M_zz = ", Num(d[1], "sig3"),
-            " kg`, `s(0) = 5 m/s`) and `", Num(10 / d[2], "sig1"), " rad/s²` in\n  pitch (`M_θθ = ",
-            Num(d[2], "sig3"), " kg m²`)"]
+    return [
+        "`K/M = ",
+        Num(10 / d[1], "sig1"),
+        " m/s²` in heave (`M_zz = ",
+        Num(d[1], "sig3"),
+        " kg`, `s(0) = 5 m/s`) and `",
+        Num(10 / d[2], "sig1"),
+        " rad/s²` in\n  pitch (`M_θθ = ",
+        Num(d[2], "sig3"),
+        " kg m²`)",
+    ]

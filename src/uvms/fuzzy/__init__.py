@@ -16,7 +16,17 @@ from uvms.fuzzy.table import SurfaceTable, surface_table, table_eval
 from uvms.fuzzy.terms import Term
 
 __all__ = [
-    "FIS", "Rule", "Variable", "Term", "CompiledFIS", "NoFireError", "as_variable", "paper_fis",
-    "load_fis", "save_fis", "SurfaceTable", "surface_table", "table_eval",
+    "FIS",
+    "Rule",
+    "Variable",
+    "Term",
+    "CompiledFIS",
+    "NoFireError",
+    "as_variable",
+    "paper_fis",
+    "load_fis",
+    "save_fis",
+    "SurfaceTable",
+    "surface_table",
+    "table_eval",
 ]
-

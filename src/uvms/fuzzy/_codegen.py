@@ -9,9 +9,10 @@ and at most two output terms overlapping between consecutive vertices (a fuzzy
 partition, as the paper's) -- this module writes a Python module with every
 parameter as a literal and every loop unrolled, into the cache folder
 ``uvms.cache.cache_dir("fuzzy")``, named by a hash of its source and of the
-files it calls (:data:`DEPS`), and imports it (:func:`uvms.cache.load_generated`).  Its functions are module-level ``numba.njit(cache=True)``, so they
-are cached across processes, and have the signatures of
-:func:`uvms.fuzzy._kernel.eval_first` and :func:`~uvms.fuzzy._kernel.eval_batch`:
+files it calls (:data:`DEPS`), and imports it (:func:`uvms.cache.load_generated`).
+Its functions are module-level ``numba.njit(cache=True)``, so they are cached across
+processes, and have the signatures of
+``uvms.fuzzy._kernel.eval_first`` and :func:`~uvms.fuzzy._kernel.eval_batch`:
 the packed data is still the ``(I, F)`` pair, read only for the ``hold``
 policy's state (the policy itself is written in).  The arithmetic is that of
 :mod:`uvms.fuzzy._kfast` (whose closed forms it calls, inlined, with the
@@ -24,6 +25,7 @@ instead of 5 s).
 from __future__ import annotations
 
 from collections.abc import Callable
+from itertools import pairwise
 from types import ModuleType
 from typing import Any
 
@@ -64,8 +66,12 @@ def one_sided(xs: tuple[float, ...], ys: tuple[float, ...], a: float, b: float) 
 
 def eligible(fis: FIS) -> bool:
     """Whether :func:`module_for` can generate code for ``fis``."""
-    if (fis.mode != "exact" or fis.defuzzifier != "centroid" or fis.aggregation != "max"
-            or len(fis.outputs) != 1):
+    if (
+        fis.mode != "exact"
+        or fis.defuzzifier != "centroid"
+        or fis.aggregation != "max"
+        or len(fis.outputs) != 1
+    ):
         return False
     if not all(t.is_linear for t in fis.outputs[0].terms):
         return False
@@ -80,7 +86,7 @@ def _intervals(fis: FIS) -> list[tuple[float, float, list[tuple[int, float, floa
     verts = [tuple(map(float, t.vertices()[0])) for t in v.terms]
     pts = sorted({v.low, v.high} | {x for xs in verts for x in xs if v.low < x < v.high})
     out = []
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in pairwise(pts):
         ents = []
         for j, t in enumerate(v.terms):
             txs, tys = t.vertices()
@@ -112,8 +118,10 @@ def _interval_call(a: float, b: float, ents: list[tuple[int, float, float]], pro
         # rare shapes (a plateau meeting a slope, two slopes the same way): the
         # general crossing search, called rather than inlined (it is large)
         if prod:
-            args = (f"clip{j1} * {r(ya1)}, clip{j1} * {r(d1)}, np.inf, "
-                    f"clip{j2} * {r(ya2)}, clip{j2} * {r(d2)}, np.inf, True")
+            args = (
+                f"clip{j1} * {r(ya1)}, clip{j1} * {r(d1)}, np.inf, "
+                f"clip{j2} * {r(ya2)}, clip{j2} * {r(d2)}, np.inf, True"
+            )
         else:
             args = f"{r(ya1)}, {r(d1)}, clip{j1}, {r(ya2)}, {r(d2)}, clip{j2}, False"
         return f"two_terms({r(a)}, {r(b)}, {args})\n    ps = 2.0 * ps"
@@ -121,12 +129,21 @@ def _interval_call(a: float, b: float, ents: list[tuple[int, float, float]], pro
         inner = f"fall_rise_prod({r(ya1)}, {r(d1)}, {r(ya2)}, {r(d2)}, clip{j1}, clip{j2})"
     else:
         t5 = (ya2 - ya1) / (d1 - d2)
-        inner = (f"fall_rise_min({r(ya1)}, {r(d1)}, {r(1.0 / d1)}, {r(ya2)}, {r(d2)}, {r(1.0 / d2)}, "
-                 f"{r(ya1 + d1 * t5)}, clip{j1}, clip{j2})")
+        inner = (
+            f"fall_rise_min({r(ya1)}, {r(d1)}, {r(1.0 / d1)}, {r(ya2)}, {r(d2)}, {r(1.0 / d2)}, "
+            f"{r(ya1 + d1 * t5)}, clip{j1}, clip{j2})"
+        )
     return f"{inner}\n    ps, pm = to_x({r(a)}, {r(b - a)}, ps, pm)"
 
 
-def _emit_trapezoid(emit: Callable[[str], None], name: str, x: str, p: tuple, low: float, high: float) -> None:
+def _emit_trapezoid(
+    emit: Callable[[str], None],
+    name: str,
+    x: str,
+    p: tuple[float, float, float, float],
+    low: float,
+    high: float,
+) -> None:
     """Code for ``name = trapmf(x, p)`` with ``x`` already clipped to ``[low, high]``.
 
     The values are bitwise those of :func:`uvms.fuzzy._kfast.fast_fire`: a
@@ -166,11 +183,11 @@ def _emit_trapezoid(emit: Callable[[str], None], name: str, x: str, p: tuple, lo
 
 def _source(fis: FIS) -> str:
     r = repr
-    lines = []
+    lines: list[str] = []
     emit = lines.append
     for i, v in enumerate(fis.inputs):
         emit(f"    x{i} = min({r(v.high)}, max({r(v.low)}, x[{i}]))")
-    mu = {}
+    mu: dict[tuple[int, int], str] = {}
     k = 0
     for i, v in enumerate(fis.inputs):
         for ti, t in enumerate(v.terms):
@@ -242,16 +259,18 @@ def _entry_points(fis: FIS) -> str:
         first = "    return fast_policy(data[0], data[1], 0, _core(x))"
         batch = "        out[i, 0] = fast_policy(data[0], data[1], 0, _core(xs[i]))"
     elif fis.no_fire == "raise":
-        first = ("    v = _core(x)\n    if v != v:\n"
-                 "        raise ValueError(\"fuzzy: no rule fired (empty output set) and no_fire='raise'\")\n"
-                 "    return v")
+        first = (
+            "    v = _core(x)\n    if v != v:\n"
+            "        raise ValueError(\"fuzzy: no rule fired (empty output set) and no_fire='raise'\")\n"
+            "    return v"
+        )
         batch = "        out[i, 0] = _core(xs[i])  # NaN: the caller raises"
     else:
         out = fis.outputs[0]
         value = 0.5 * (out.low + out.high) if fis.no_fire_value is None else float(fis.no_fire_value)
         first = f"    v = _core(x)\n    return v if v == v else {value!r}"
         batch = f"        v = _core(xs[i])\n        out[i, 0] = v if v == v else {value!r}"
-    return f'''
+    return f"""
 
 @njit(cache=True, error_model="numpy")
 def eval_first(data, x):
@@ -262,7 +281,7 @@ def eval_first(data, x):
 def eval_batch(data, xs, out):
     for i in range(xs.shape[0]):
 {batch}
-'''
+"""
 
 
 def module_for(fis: FIS) -> ModuleType:

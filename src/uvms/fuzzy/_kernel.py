@@ -31,13 +31,68 @@ from numba import njit
 from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy import _kfast, _kmodes
 from uvms.fuzzy._kmf import (  # H_*: header positions of the fields
-    AGG_OP, AND_OP, DEF_BISECTOR, DEF_CAVG, DEF_CENTROID, DEF_LOM, DEF_SOM, DEFUZZ,
-    H_FAST_I, H_HAS_STATE, H_IN_HI, H_IN_KIND, H_IN_LO, H_IN_PAR, H_IN_VAR, H_NOFIRE_VAL, H_OUT_CENTRE,
-    H_OUT_FIRST, H_OUT_HI, H_OUT_KIND, H_OUT_LINEAR, H_OUT_LO, H_OUT_NV, H_OUT_PAR, H_OUT_VX,
-    H_OUT_VY, H_RULE_ANT, H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_BP, H_S_FA, H_S_FB, H_S_FIRE,
-    H_S_LEV, H_S_MU, H_S_SA, H_S_SB, H_S_SFA, H_S_SFB, H_S_SHLEV, H_S_SHTERM, H_S_U, H_STATE,
-    IMP_OP, KIND_PWL, KIND_SINGLETON, MAX_TOL, MODE, MODE_MATLAB, MODE_SKFUZZY, N_IN, N_OUT,
-    N_RULES, OR_OP, POL_DEFAULT, POL_HOLD, POL_RAISE, POLICY, mfs, pwl, unpack,
+    AGG_OP,
+    AND_OP,
+    DEF_BISECTOR,
+    DEF_CAVG,
+    DEF_CENTROID,
+    DEF_LOM,
+    DEF_SOM,
+    DEFUZZ,
+    H_FAST_I,
+    H_HAS_STATE,
+    H_IN_HI,
+    H_IN_KIND,
+    H_IN_LO,
+    H_IN_PAR,
+    H_IN_VAR,
+    H_NOFIRE_VAL,
+    H_OUT_CENTRE,
+    H_OUT_FIRST,
+    H_OUT_HI,
+    H_OUT_KIND,
+    H_OUT_LINEAR,
+    H_OUT_LO,
+    H_OUT_NV,
+    H_OUT_PAR,
+    H_OUT_VX,
+    H_OUT_VY,
+    H_RULE_ANT,
+    H_RULE_CONN,
+    H_RULE_CONS,
+    H_RULE_W,
+    H_S_BP,
+    H_S_FA,
+    H_S_FB,
+    H_S_FIRE,
+    H_S_LEV,
+    H_S_MU,
+    H_S_SA,
+    H_S_SB,
+    H_S_SFA,
+    H_S_SFB,
+    H_S_SHLEV,
+    H_S_SHTERM,
+    H_S_U,
+    H_STATE,
+    IMP_OP,
+    KIND_PWL,
+    KIND_SINGLETON,
+    MAX_TOL,
+    MODE,
+    MODE_MATLAB,
+    MODE_SKFUZZY,
+    N_IN,
+    N_OUT,
+    N_RULES,
+    OR_OP,
+    POL_DEFAULT,
+    POL_HOLD,
+    POL_RAISE,
+    POLICY,
+    mfs,
+    pwl,
+    unpack,
 )
 
 __all__ = ["eval_first", "eval_batch"]
@@ -161,8 +216,9 @@ def _addbp(F: np.ndarray, o_bp: int, nb: int, x: float, lo: float, hi: float) ->
 
 
 @njit(cache=True)
-def _curved_points(F: np.ndarray, o_bp: int, nb: int, kind: int, q: int, lev: float, cut: bool,
-                   lo: float, hi: float) -> int:
+def _curved_points(
+    F: np.ndarray, o_bp: int, nb: int, kind: int, q: int, lev: float, cut: bool, lo: float, hi: float
+) -> int:
     """Peaks and clip crossings (closed forms) of the curved term with parameters ``F[q:]``."""
     p0 = F[q]
     p1 = F[q + 1]
@@ -195,7 +251,7 @@ def _curved_points(F: np.ndarray, o_bp: int, nb: int, kind: int, q: int, lev: fl
 
 
 @njit(cache=True)
-def _breakpoints(I: np.ndarray, F: np.ndarray, o: int, nk: int) -> tuple:
+def _breakpoints(I: np.ndarray, F: np.ndarray, o: int, nk: int) -> tuple[int, bool]:
     """Sorted breakpoints of output ``o`` in ``s_bp``; returns (count, all linear and max)."""
     o_bp = I[H_S_BP]
     o_sht = I[H_S_SHTERM]
@@ -240,8 +296,9 @@ def _breakpoints(I: np.ndarray, F: np.ndarray, o: int, nk: int) -> tuple:
                             nb += 1
         else:
             linear = False
-            nb = _curved_points(F, o_bp, nb, I[o_kind + t], o_par + t * w_par, lev,
-                                imp_min and 0.0 < lev < 1.0, lo, hi)
+            nb = _curved_points(
+                F, o_bp, nb, I[o_kind + t], o_par + t * w_par, lev, imp_min and 0.0 < lev < 1.0, lo, hi
+            )
     for i in range(1, nb):  # insertion sort: nb is small
         v = F[o_bp + i]
         j = i - 1
@@ -292,8 +349,11 @@ def _linear_pieces(I: np.ndarray, F: np.ndarray, nk: int, nb: int) -> int:
             # a term that is zero at both ends of its vertex list is zero outside them
             qv = o_vx + t * w_v
             nvt = I[o_nv + t]
-            if (b <= F[qv] or a >= F[qv + nvt - 1]) and F[o_vy + t * w_v] == 0.0 \
-                    and F[o_vy + t * w_v + nvt - 1] == 0.0:
+            if (
+                (b <= F[qv] or a >= F[qv + nvt - 1])
+                and F[o_vy + t * w_v] == 0.0
+                and F[o_vy + t * w_v + nvt - 1] == 0.0
+            ):
                 F[o_fa + k] = 0.0
                 F[o_fb + k] = 0.0
                 continue
@@ -371,7 +431,7 @@ def _linear_defuzz(I: np.ndarray, F: np.ndarray, ns: int) -> float:
     o_sfa = I[H_S_SFA]
     o_sfb = I[H_S_SFB]
     dz = I[DEFUZZ]
-    if dz == DEF_CENTROID or dz == DEF_BISECTOR:
+    if dz in (DEF_CENTROID, DEF_BISECTOR):
         area = 0.0
         mom = 0.0
         for i in range(ns):
@@ -490,7 +550,7 @@ def _output(I: np.ndarray, F: np.ndarray, o: int) -> float:
     if linear:
         return _linear_defuzz(I, F, _linear_pieces(I, F, nk, nb))
     d = unpack(I, F)
-    if dz == DEF_CENTROID or dz == DEF_BISECTOR:
+    if dz in (DEF_CENTROID, DEF_BISECTOR):
         return _kmodes.curved(d, nk, nb, _kmodes.QUAD_TOL * (d.out_hi[o] - d.out_lo[o]))
     return _kmodes.maxima_curved(d, nk, nb)
 
@@ -515,7 +575,7 @@ def _policy(I: np.ndarray, F: np.ndarray, o: int, v: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")  # numpy: the inlined fast lane divides unchecked
-def eval_first(data: tuple, x: np.ndarray) -> float:
+def eval_first(data: tuple[np.ndarray, np.ndarray], x: np.ndarray) -> float:
     """Compiled evaluation of the first output at inputs ``x`` (allocation-free).
 
     ``data`` is ``(I, F)``.  Inputs are clipped to their ranges.  With the
@@ -538,7 +598,7 @@ def eval_first(data: tuple, x: np.ndarray) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def eval_batch(data: tuple, xs: np.ndarray, out: np.ndarray) -> None:
+def eval_batch(data: tuple[np.ndarray, np.ndarray], xs: np.ndarray, out: np.ndarray) -> None:
     """Evaluate every row of ``xs`` (N, n_in) in order into ``out`` (N, n_out).
 
     Rows are evaluated sequentially, so the ``hold`` policy holds the previous

@@ -38,9 +38,31 @@ from numba import njit
 
 from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy._kmf import (
-    AND_OP, H_FAST_F, H_FAST_I, H_HAS_STATE, H_NOFIRE_VAL, H_STATE, POL_DEFAULT, POL_HOLD, POLICY, H_IN_KIND, H_IN_PAR, H_RULE_ANT,
-    H_RULE_CONN, H_RULE_CONS, H_RULE_W, H_S_FIRE, H_S_LEV, H_S_MU, KIND_PWL, N_IN, N_OUT,
-    N_RULES, OR_OP, mfs, pwl,
+    AND_OP,
+    H_FAST_F,
+    H_FAST_I,
+    H_HAS_STATE,
+    H_IN_KIND,
+    H_IN_PAR,
+    H_NOFIRE_VAL,
+    H_RULE_ANT,
+    H_RULE_CONN,
+    H_RULE_CONS,
+    H_RULE_W,
+    H_S_FIRE,
+    H_S_LEV,
+    H_S_MU,
+    H_STATE,
+    KIND_PWL,
+    N_IN,
+    N_OUT,
+    N_RULES,
+    OR_OP,
+    POL_DEFAULT,
+    POL_HOLD,
+    POLICY,
+    mfs,
+    pwl,
 )
 
 # layout of the header of fast_i (offsets relative to the start of fast_i)
@@ -145,7 +167,7 @@ def _clamp01(t: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _cswap(u: float, v: float) -> tuple:
+def _cswap(u: float, v: float) -> tuple[float, float]:
     """Compare-exchange of a sorting network (selects, no branches)."""
     return (u if u < v else v), (v if u < v else u)
 
@@ -161,10 +183,10 @@ def _f2(ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float, t: f
     return g if g > 0.0 else 0.0
 
 
-
 @njit(cache=True, error_model="numpy")
-def two_terms(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float,
-              prod: bool) -> tuple:
+def two_terms(
+    a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float, prod: bool
+) -> tuple[float, float]:
     """(area, 6 x moment) on ``[a, b]`` of ``max(min(ya1 + d1 t, c1), min(ya2 + d2 t, c2), 0)``.
 
     ``t = (x - a) / (b - a)``; for product implication the caller passes scaled
@@ -205,14 +227,22 @@ def two_terms(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, 
     x3 = a + h * t3
     x4 = a + h * t4
     x5 = a + h * t5
-    area = 0.5 * ((x1 - a) * (f0 + f1) + (x2 - x1) * (f1 + f2) + (x3 - x2) * (f2 + f3)
-                   + (x4 - x3) * (f3 + f4) + (x5 - x4) * (f4 + f5) + (b - x5) * (f5 + f6))
-    mom = ((x1 - a) * (f0 * (2.0 * a + x1) + f1 * (a + 2.0 * x1))
-            + (x2 - x1) * (f1 * (2.0 * x1 + x2) + f2 * (x1 + 2.0 * x2))
-            + (x3 - x2) * (f2 * (2.0 * x2 + x3) + f3 * (x2 + 2.0 * x3))
-            + (x4 - x3) * (f3 * (2.0 * x3 + x4) + f4 * (x3 + 2.0 * x4))
-            + (x5 - x4) * (f4 * (2.0 * x4 + x5) + f5 * (x4 + 2.0 * x5))
-            + (b - x5) * (f5 * (2.0 * x5 + b) + f6 * (x5 + 2.0 * b)))
+    area = 0.5 * (
+        (x1 - a) * (f0 + f1)
+        + (x2 - x1) * (f1 + f2)
+        + (x3 - x2) * (f2 + f3)
+        + (x4 - x3) * (f3 + f4)
+        + (x5 - x4) * (f4 + f5)
+        + (b - x5) * (f5 + f6)
+    )
+    mom = (
+        (x1 - a) * (f0 * (2.0 * a + x1) + f1 * (a + 2.0 * x1))
+        + (x2 - x1) * (f1 * (2.0 * x1 + x2) + f2 * (x1 + 2.0 * x2))
+        + (x3 - x2) * (f2 * (2.0 * x2 + x3) + f3 * (x2 + 2.0 * x3))
+        + (x4 - x3) * (f3 * (2.0 * x3 + x4) + f4 * (x3 + 2.0 * x4))
+        + (x5 - x4) * (f4 * (2.0 * x4 + x5) + f5 * (x4 + 2.0 * x5))
+        + (b - x5) * (f5 * (2.0 * x5 + b) + f6 * (x5 + 2.0 * b))
+    )
     return area, mom
 
 
@@ -224,7 +254,7 @@ def _lo(u: float, v: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def line_min(ya: float, d: float, inv: float, c: float) -> tuple:
+def line_min(ya: float, d: float, inv: float, c: float) -> tuple[float, float]:
     """``(2 A, 6 M)`` of ``g(t) = min(ya + d t, c)`` on ``t`` in [0, 1], ``d != 0``, ``inv = 1 / d``.
 
     ``A = int g dt`` and ``M = int t g dt``; one break, where the line meets
@@ -242,8 +272,9 @@ def line_min(ya: float, d: float, inv: float, c: float) -> tuple:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def fall_rise_min(ya1: float, d1: float, inv1: float, ya2: float, d2: float, inv2: float, y5: float,
-                  c1: float, c2: float) -> tuple:
+def fall_rise_min(
+    ya1: float, d1: float, inv1: float, ya2: float, d2: float, inv2: float, y5: float, c1: float, c2: float
+) -> tuple[float, float]:
     """``(2 A, 6 M)`` on [0, 1] of ``max(min(L1, c1), min(L2, c2))``, ``L1`` falling, ``L2`` rising.
 
     ``Lk = yak + dk t`` with ``d1 < 0 < d2``, ``invk = 1 / dk`` and ``y5`` the
@@ -269,14 +300,17 @@ def fall_rise_min(ya1: float, d1: float, inv1: float, ya2: float, d2: float, inv
     g3 = _lo(ya2 + d2 * t4, c2)
     g4 = _lo(ya2 + d2, c2)
     s = t1 * (f0 + f1) + (ts - t1) * (f1 + f2) + (t4 - ts) * (g2 + g3) + (1.0 - t4) * (g3 + g4)
-    m = (t1 * t1 * (f0 + 2.0 * f1) + (ts - t1) * (f1 * (2.0 * t1 + ts) + f2 * (t1 + 2.0 * ts))
-         + (t4 - ts) * (g2 * (2.0 * ts + t4) + g3 * (ts + 2.0 * t4))
-         + (1.0 - t4) * (g3 * (2.0 * t4 + 1.0) + g4 * (t4 + 2.0)))
+    m = (
+        t1 * t1 * (f0 + 2.0 * f1)
+        + (ts - t1) * (f1 * (2.0 * t1 + ts) + f2 * (t1 + 2.0 * ts))
+        + (t4 - ts) * (g2 * (2.0 * ts + t4) + g3 * (ts + 2.0 * t4))
+        + (1.0 - t4) * (g3 * (2.0 * t4 + 1.0) + g4 * (t4 + 2.0))
+    )
     return s, m
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def fall_rise_prod(ya1: float, d1: float, ya2: float, d2: float, c1: float, c2: float) -> tuple:
+def fall_rise_prod(ya1: float, d1: float, ya2: float, d2: float, c1: float, c2: float) -> tuple[float, float]:
     """``(2 A, 6 M)`` on [0, 1] of ``max(c1 L1, c2 L2)``, ``L1`` falling, ``L2`` rising (product implication).
 
     The scaled lines cross once, at ``ts`` (0/0 when both levels are zero:
@@ -294,7 +328,7 @@ def fall_rise_prod(ya1: float, d1: float, ya2: float, d2: float, c1: float, c2: 
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def one_term(ya: float, d: float, c: float, prod: bool) -> tuple:
+def one_term(ya: float, d: float, c: float, prod: bool) -> tuple[float, float]:
     """``(2 A, 6 M)`` on [0, 1] of a single term, ``min(ya + d t, c)`` or ``c (ya + d t)``."""
     if prod:
         f0 = c * ya
@@ -307,7 +341,7 @@ def one_term(ya: float, d: float, c: float, prod: bool) -> tuple:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def to_x(a: float, h: float, s: float, m: float) -> tuple:
+def to_x(a: float, h: float, s: float, m: float) -> tuple[float, float]:
     """``(2 A, 6 M)`` of ``t`` in [0, 1] as ``(2 A_x, 6 M_x)`` of ``x = a + h t`` in [a, a + h].
 
     ``A_x = h A`` and ``M_x = int x g dx = h (a A + h M)``.
@@ -316,16 +350,19 @@ def to_x(a: float, h: float, s: float, m: float) -> tuple:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def one_term_x(a: float, b: float, ya: float, d: float, c: float, prod: bool) -> tuple:
+def one_term_x(a: float, b: float, ya: float, d: float, c: float, prod: bool) -> tuple[float, float]:
     """``(2 A_x, 6 M_x)`` on ``[a, b]`` of :func:`one_term`."""
     s, m = one_term(ya, d, c, prod)
     return to_x(a, b - a, s, m)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def pair_x(a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float,
-           prod: bool) -> tuple:
-    """``(2 A_x, 6 M_x)`` on ``[a, b]`` of two overlapping clipped terms ``yak + dk t``, ``t = (x - a) / (b - a)``.
+def pair_x(
+    a: float, b: float, ya1: float, d1: float, c1: float, ya2: float, d2: float, c2: float, prod: bool
+) -> tuple[float, float]:
+    """``(2 A_x, 6 M_x)`` on ``[a, b]`` of two overlapping clipped terms ``yak + dk t``.
+
+    Here ``t = (x - a) / (b - a)``.
 
     A falling and a rising term (the fuzzy-partition case) take the closed forms
     above; any other pair goes through :func:`two_terms`.

@@ -12,43 +12,155 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+from uvms.cache import numba_cache_depends_on
 
 FISData = namedtuple(
     "FISData",
     [
         "iopt",  # int64: n_in, n_out, n_rules, and, or, imp, agg, defuzz, mode, n_samples, policy
-        "in_lo", "in_hi", "in_var", "in_kind", "in_par",
-        "out_lo", "out_hi", "out_first", "out_kind", "out_par", "out_centre", "out_linear",
-        "out_vx", "out_vy", "out_nv", "out_ref",
-        "rule_ant", "rule_conn", "rule_w", "rule_cons",
-        "nofire_val", "state", "has_state",
-        "s_mu", "s_fire", "s_lev", "s_shterm", "s_shlev", "s_fa", "s_fb",
-        "s_bp", "s_sa", "s_sb", "s_sfa", "s_sfb", "s_stack",
-        "sk_in_u", "sk_in_off", "sk_in_mf", "sk_out_u", "sk_out_off", "sk_out_mf",
-        "s_u", "s_m",
-        "fast_i", "fast_f",  # tables and scratch of the fast lane (uvms.fuzzy._kfast)
+        "in_lo",
+        "in_hi",
+        "in_var",
+        "in_kind",
+        "in_par",
+        "out_lo",
+        "out_hi",
+        "out_first",
+        "out_kind",
+        "out_par",
+        "out_centre",
+        "out_linear",
+        "out_vx",
+        "out_vy",
+        "out_nv",
+        "out_ref",
+        "rule_ant",
+        "rule_conn",
+        "rule_w",
+        "rule_cons",
+        "nofire_val",
+        "state",
+        "has_state",
+        "s_mu",
+        "s_fire",
+        "s_lev",
+        "s_shterm",
+        "s_shlev",
+        "s_fa",
+        "s_fb",
+        "s_bp",
+        "s_sa",
+        "s_sb",
+        "s_sfa",
+        "s_sfb",
+        "s_stack",
+        "sk_in_u",
+        "sk_in_off",
+        "sk_in_mf",
+        "sk_out_u",
+        "sk_out_off",
+        "sk_out_mf",
+        "s_u",
+        "s_m",
+        "fast_i",
+        "fast_f",  # tables and scratch of the fast lane (uvms.fuzzy._kfast)
     ],
 )
 FISData.__doc__ = "Views of a compiled FIS's arrays (parameters, rules, options, scratch, state)."
 
 #: fields stored in the int64 array ``I`` (the rest live in the float64 array ``F``)
-INT_FIELDS = frozenset({
-    "iopt", "in_var", "in_kind", "out_first", "out_kind", "out_linear", "out_nv", "out_ref",
-    "rule_ant", "rule_conn", "rule_cons", "s_shterm", "sk_in_off", "sk_out_off", "fast_i",
-})
+INT_FIELDS = frozenset(
+    {
+        "iopt",
+        "in_var",
+        "in_kind",
+        "out_first",
+        "out_kind",
+        "out_linear",
+        "out_nv",
+        "out_ref",
+        "rule_ant",
+        "rule_conn",
+        "rule_cons",
+        "s_shterm",
+        "sk_in_off",
+        "sk_out_off",
+        "fast_i",
+    }
+)
 #: 2-D fields (rows, cols); the others are 1-D
-TWO_D_FIELDS = frozenset({
-    "in_par", "out_par", "out_vx", "out_vy", "rule_ant", "rule_cons", "s_stack", "sk_in_mf", "sk_out_mf",
-})
+TWO_D_FIELDS = frozenset(
+    {
+        "in_par",
+        "out_par",
+        "out_vx",
+        "out_vy",
+        "rule_ant",
+        "rule_cons",
+        "s_stack",
+        "sk_in_mf",
+        "sk_out_mf",
+    }
+)
 N_OPT = 11
 #: ``I[HDR + 3 j : HDR + 3 j + 3]`` = (offset, rows, cols) of field j in I or F
 HDR = N_OPT
 FIELD = {name: HDR + 3 * j for j, name in enumerate(FISData._fields)}
 # header positions as module constants (Numba freezes them): H_<FIELD>
 globals().update({"H_" + name.upper(): pos for name, pos in FIELD.items()})
+if TYPE_CHECKING:  # the same names, spelled out for the type checker (set above at import)
+    H_IOPT: int
+    H_IN_LO: int
+    H_IN_HI: int
+    H_IN_VAR: int
+    H_IN_KIND: int
+    H_IN_PAR: int
+    H_OUT_LO: int
+    H_OUT_HI: int
+    H_OUT_FIRST: int
+    H_OUT_KIND: int
+    H_OUT_PAR: int
+    H_OUT_CENTRE: int
+    H_OUT_LINEAR: int
+    H_OUT_VX: int
+    H_OUT_VY: int
+    H_OUT_NV: int
+    H_OUT_REF: int
+    H_RULE_ANT: int
+    H_RULE_CONN: int
+    H_RULE_W: int
+    H_RULE_CONS: int
+    H_NOFIRE_VAL: int
+    H_STATE: int
+    H_HAS_STATE: int
+    H_S_MU: int
+    H_S_FIRE: int
+    H_S_LEV: int
+    H_S_SHTERM: int
+    H_S_SHLEV: int
+    H_S_FA: int
+    H_S_FB: int
+    H_S_BP: int
+    H_S_SA: int
+    H_S_SB: int
+    H_S_SFA: int
+    H_S_SFB: int
+    H_S_STACK: int
+    H_SK_IN_U: int
+    H_SK_IN_OFF: int
+    H_SK_IN_MF: int
+    H_SK_OUT_U: int
+    H_SK_OUT_OFF: int
+    H_SK_OUT_MF: int
+    H_S_U: int
+    H_S_M: int
+    H_FAST_I: int
+    H_FAST_F: int
 
 # option indices into iopt
 N_IN, N_OUT, N_RULES, AND_OP, OR_OP, IMP_OP, AGG_OP, DEFUZZ, MODE, N_SAMPLES, POLICY = range(11)
@@ -73,6 +185,10 @@ KIND_SINGLETON = 6
 MAX_TOL = 1e-12
 
 
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
+
+
 @njit(cache=True, inline="always")
 def mfs(kind: int, p0: float, p1: float, p2: float, p3: float, x: float) -> float:
     """Membership of ``x`` for every kind except piecewise-linear (scalars only)."""
@@ -85,14 +201,8 @@ def mfs(kind: int, p0: float, p1: float, p2: float, p3: float, x: float) -> floa
             return (x - p0) / (p1 - p0)
         return (p2 - x) / (p2 - p1)
     if kind == 1:  # trapezoid (a, b, c, d), MATLAB trapmf
-        if x < p1:
-            y1 = 0.0 if x < p0 else (x - p0) / (p1 - p0)
-        else:
-            y1 = 1.0
-        if x > p2:
-            y2 = 0.0 if x > p3 else (p3 - x) / (p3 - p2)
-        else:
-            y2 = 1.0
+        y1 = (0.0 if x < p0 else (x - p0) / (p1 - p0)) if x < p1 else 1.0
+        y2 = (0.0 if x > p3 else (p3 - x) / (p3 - p2)) if x > p2 else 1.0
         return y1 if y1 < y2 else y2
     if kind == 2:  # gaussian (mean, sigma)
         z = (x - p0) / p1
@@ -146,8 +256,16 @@ def mf(kind: int, P: np.ndarray, t: int, x: float) -> float:
 
 
 @njit(cache=True)
-def agg_val(okind: np.ndarray, opar: np.ndarray, shterm: np.ndarray, shlev: np.ndarray,
-            imp_min: bool, agg_max: bool, nk: int, x: float) -> float:
+def agg_val(
+    okind: np.ndarray,
+    opar: np.ndarray,
+    shterm: np.ndarray,
+    shlev: np.ndarray,
+    imp_min: bool,
+    agg_max: bool,
+    nk: int,
+    x: float,
+) -> float:
     """Aggregated output membership at ``x`` from the ``nk`` implied sets (term, level)."""
     f = 0.0
     for k in range(nk):
@@ -158,10 +276,7 @@ def agg_val(okind: np.ndarray, opar: np.ndarray, shterm: np.ndarray, shlev: np.n
         else:
             m = mfs(kind, opar[t, 0], opar[t, 1], opar[t, 2], opar[t, 3], x)
         lev = shlev[k]
-        if imp_min:
-            g = m if m < lev else lev
-        else:
-            g = m * lev
+        g = (m if m < lev else lev) if imp_min else m * lev
         if agg_max:
             if g > f:
                 f = g

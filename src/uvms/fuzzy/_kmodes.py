@@ -15,8 +15,20 @@ from numba import njit
 
 from uvms.cache import numba_cache_depends_on
 from uvms.fuzzy._kmf import (
-    AGG_OP, DEF_BISECTOR, DEF_CENTROID, DEF_LOM, DEF_MOM, DEF_SOM, DEFUZZ, IMP_OP,
-    MAX_TOL, N_RULES, N_SAMPLES, FISData, agg_val, interp0,
+    AGG_OP,
+    DEF_BISECTOR,
+    DEF_CENTROID,
+    DEF_LOM,
+    DEF_MOM,
+    DEF_SOM,
+    DEFUZZ,
+    IMP_OP,
+    MAX_TOL,
+    N_RULES,
+    N_SAMPLES,
+    FISData,
+    agg_val,
+    interp0,
 )
 
 #: adaptive quadrature: absolute tolerance per unit of output range and work limit
@@ -24,22 +36,38 @@ QUAD_TOL = 1e-14
 QUAD_MAX_PANELS = 20000
 
 # Gauss-Kronrod 7/15 nodes and weights on [-1, 1] (Piessens et al., QUADPACK)
-_XGK = np.array([
-    0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
-    0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
-    0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
-    0.207784955007898467600689403773245, 0.000000000000000000000000000000000,
-])
-_WGK = np.array([
-    0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
-    0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
-    0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
-    0.204432940075298892414161999234649, 0.209482141084727828012999174891714,
-])
-_WG = np.array([
-    0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
-    0.381830050505118944950369775488975, 0.417959183673469387755102040816327,
-])
+_XGK = np.array(
+    [
+        0.991455371120812639206854697526329,
+        0.949107912342758524526189684047851,
+        0.864864423359769072789712788640926,
+        0.741531185599394439863864773280788,
+        0.586087235467691130294144845693013,
+        0.405845151377397166906606412076961,
+        0.207784955007898467600689403773245,
+        0.000000000000000000000000000000000,
+    ]
+)
+_WGK = np.array(
+    [
+        0.022935322010529224963732008058970,
+        0.063092092629978553290700663189204,
+        0.104790010322250183839876322541518,
+        0.140653259715525918745189590510238,
+        0.169004726639267902826583426598550,
+        0.190350578064785409913256402421014,
+        0.204432940075298892414161999234649,
+        0.209482141084727828012999174891714,
+    ]
+)
+_WG = np.array(
+    [
+        0.129484966168869693270611432679082,
+        0.279705391489276667901467771423780,
+        0.381830050505118944950369775488975,
+        0.417959183673469387755102040816327,
+    ]
+)
 
 
 # the cached code of this module's functions contains the functions they call from these
@@ -47,7 +75,17 @@ numba_cache_depends_on(__file__, ("uvms.fuzzy._kmf",))
 
 
 @njit(cache=True)
-def _gk15(okind, opar, shterm, shlev, imp_min, agg_max, nk, a, b):  # noqa: ANN001, ANN202
+def _gk15(
+    okind: np.ndarray,
+    opar: np.ndarray,
+    shterm: np.ndarray,
+    shlev: np.ndarray,
+    imp_min: bool,
+    agg_max: bool,
+    nk: int,
+    a: float,
+    b: float,
+) -> tuple[float, float, float]:
     """One Gauss-Kronrod 7/15 panel: (area, moment, error estimate)."""
     c = 0.5 * (a + b)
     h = 0.5 * (b - a)
@@ -72,7 +110,7 @@ def _gk15(okind, opar, shterm, shlev, imp_min, agg_max, nk, a, b):  # noqa: ANN0
 
 
 @njit(cache=True)
-def quad(d: FISData, nk: int, a: float, b: float, tol: float) -> tuple:
+def quad(d: FISData, nk: int, a: float, b: float, tol: float) -> tuple[float, float]:
     """Adaptive Gauss-Kronrod integral of the aggregated set and of its moment on [a, b]."""
     okind = d.out_kind
     opar = d.out_par
@@ -152,7 +190,17 @@ def curved(d: FISData, nk: int, nb: int, tol: float) -> float:
 
 
 @njit(cache=True)
-def _golden(okind, opar, shterm, shlev, imp_min, agg_max, nk, a, b):  # noqa: ANN001, ANN202
+def _golden(
+    okind: np.ndarray,
+    opar: np.ndarray,
+    shterm: np.ndarray,
+    shlev: np.ndarray,
+    imp_min: bool,
+    agg_max: bool,
+    nk: int,
+    a: float,
+    b: float,
+) -> float:
     g = 0.5 * (3.0 - math.sqrt(5.0))
     x1 = a + g * (b - a)
     x2 = b - g * (b - a)
@@ -342,9 +390,7 @@ def matlab(d: FISData, o: int, nk: int) -> float:
             if not found:
                 best = x
                 found = True
-            elif dz == DEF_SOM and abs(x) < abs(best):
-                best = x
-            elif dz == DEF_LOM and abs(x) >= abs(best):
+            elif dz == DEF_SOM and abs(x) < abs(best) or dz == DEF_LOM and abs(x) >= abs(best):
                 best = x
     if dz == DEF_MOM:
         return s / cnt
@@ -517,8 +563,6 @@ def sk_defuzz(x: np.ndarray, f: np.ndarray, n: int, dz: int) -> float:
     if dz == DEF_LOM:
         return largest
     return s / cnt
-
-
 
 
 @njit(cache=True)

@@ -6,10 +6,10 @@ tuple ``(I, F)`` of an int64 and a float64 array holding the whole system
 space; :func:`build_data`).  ``fn`` is a module-level ``numba.njit(cache=True)``
 function ``fn(data, x) -> float`` evaluating the first output, one of two:
 
-- the generated straight-line ``eval_first`` of :mod:`uvms.fuzzy._codegen`, when
+- the generated straight-line ``eval_first`` of ``uvms.fuzzy._codegen``, when
   the system qualifies (:func:`uvms.fuzzy._codegen.eligible`: the paper's FIS
   does);
-- otherwise the table-driven :func:`uvms.fuzzy._kernel.eval_first`, which takes
+- otherwise the table-driven ``uvms.fuzzy._kernel.eval_first``, which takes
   the fast lane of :mod:`uvms.fuzzy._kfast` for an output that allows it and the
   general path of :mod:`uvms.fuzzy._kernel` and :mod:`uvms.fuzzy._kmodes` for
   the others.
@@ -30,7 +30,8 @@ be used by two threads at once; :meth:`CompiledFIS.copy` gives an independent on
 from __future__ import annotations
 
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from itertools import pairwise
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -41,8 +42,19 @@ from uvms.fuzzy import _kernel as K
 from uvms.fuzzy import _kfast as KF
 from uvms.fuzzy._codegen import one_sided
 from uvms.fuzzy._kmf import (
-    AGGREGATIONS, AND_METHODS, DEFUZZIFIERS, FIELD, HDR, IMPLICATIONS, INT_FIELDS, MODES, N_OPT, NO_FIRE,
-    OR_METHODS, TWO_D_FIELDS, FISData,
+    AGGREGATIONS,
+    AND_METHODS,
+    DEFUZZIFIERS,
+    FIELD,
+    HDR,
+    IMPLICATIONS,
+    INT_FIELDS,
+    MODES,
+    N_OPT,
+    NO_FIRE,
+    OR_METHODS,
+    TWO_D_FIELDS,
+    FISData,
 )
 from uvms.fuzzy.terms import KIND_CODES, Term, membership
 
@@ -64,8 +76,8 @@ class CompiledFIS(NamedTuple):
     Attributes
     ----------
     fn : numba dispatcher
-        The generated ``eval_first`` of :mod:`uvms.fuzzy._codegen` for a system
-        that qualifies, else :func:`uvms.fuzzy._kernel.eval_first`.
+        The generated ``eval_first`` of ``uvms.fuzzy._codegen`` for a system
+        that qualifies, else ``uvms.fuzzy._kernel.eval_first``.
     data : tuple of (int64 ndarray, float64 ndarray)
         The packed system ``(I, F)``; :meth:`views` names its parts.
     """
@@ -163,8 +175,7 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
     ``enable=False`` sends every output through the general path (tests compare
     the two).
     """
-    eligible = (enable and fis.mode == "exact" and fis.defuzzifier == "centroid"
-                and fis.aggregation == "max")
+    eligible = enable and fis.mode == "exact" and fis.defuzzifier == "centroid" and fis.aggregation == "max"
     flags, iv_out, ent_first, ents = [], [0], [0], []
     iva, ivb, ya, yb = [], [], [], []
     n_max = 1
@@ -175,7 +186,7 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
         if fast:
             verts = [tuple(map(float, t.vertices()[0])) for t in v.terms]
             pts = sorted({v.low, v.high} | {x for xs in verts for x in xs if v.low < x < v.high})
-            for a, b in zip(pts[:-1], pts[1:]):
+            for a, b in pairwise(pts):
                 iva.append(a)
                 ivb.append(b)
                 for j, t in enumerate(v.terms):
@@ -194,10 +205,14 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
     fi = np.zeros(hdr_i, dtype=np.int64)
     fi[KF.FI_PROD] = 1 if fis.implication == "prod" else 0
     fi[KF.FI_FIRE_FAST] = 1 if enable and fis.mode != "skfuzzy" else 0
-    ints = [np.asarray(flags, np.int64), np.asarray(iv_out, np.int64), np.asarray(ent_first, np.int64),
-            np.asarray(ents, np.int64)]
+    ints = [
+        np.asarray(flags, np.int64),
+        np.asarray(iv_out, np.int64),
+        np.asarray(ent_first, np.int64),
+        np.asarray(ents, np.int64),
+    ]
     off = hdr_i
-    for key, arr in zip((KF.FI_FLAGS, KF.FI_IVOUT, KF.FI_ENTFIRST, KF.FI_ENT), ints):
+    for key, arr in zip((KF.FI_FLAGS, KF.FI_IVOUT, KF.FI_ENTFIRST, KF.FI_ENT), ints, strict=True):
         fi[key] = off
         off += arr.size
     mem = np.zeros((sum(len(v.terms) for v in fis.inputs), KF.MEM_W))
@@ -212,15 +227,29 @@ def fast_tables(fis: FIS, enable: bool = True) -> tuple[np.ndarray, np.ndarray]:
                 mem[row, 8] = 1.0 / (p4[1] - p4[0]) if p4[1] > p4[0] else 0.0
                 mem[row, 9] = 1.0 / (p4[3] - p4[2]) if p4[3] > p4[2] else 0.0
             row += 1
-    floats = [np.asarray(iva), np.asarray(ivb), np.asarray(ya), np.asarray(yb),
-              np.zeros(n_max), np.zeros(n_max), np.zeros(n_max), np.zeros(n_t), mem]
+    floats = [
+        np.asarray(iva),
+        np.asarray(ivb),
+        np.asarray(ya),
+        np.asarray(yb),
+        np.zeros(n_max),
+        np.zeros(n_max),
+        np.zeros(n_max),
+        np.zeros(n_t),
+        mem,
+    ]
     foff = 0
-    for key, arr in zip((KF.FF_IVA, KF.FF_IVB, KF.FF_YA, KF.FF_YB, KF.FF_SYA, KF.FF_SYB, KF.FF_SC, KF.FF_ST,
-                         KF.FF_MEM), floats):
+    for key, arr in zip(
+        (KF.FF_IVA, KF.FF_IVB, KF.FF_YA, KF.FF_YB, KF.FF_SYA, KF.FF_SYB, KF.FF_SC, KF.FF_ST, KF.FF_MEM),
+        floats,
+        strict=False,
+    ):
         fi[key] = foff
         foff += arr.size
-    return (np.concatenate([fi] + ints),
-            np.concatenate([np.asarray(a, dtype=np.float64).ravel() for a in floats]))
+    return (
+        np.concatenate([fi] + ints),
+        np.concatenate([np.asarray(a, dtype=np.float64).ravel() for a in floats]),
+    )
 
 
 def build_data(fis: FIS, fast: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -329,62 +358,64 @@ def build_data(fis: FIS, fast: bool = True) -> tuple[np.ndarray, np.ndarray]:
         ],
         dtype=np.int64,
     )
-    return pack(FISData(
-        iopt=iopt,
-        in_lo=in_lo,
-        in_hi=in_hi,
-        in_var=in_var,
-        in_kind=in_kind,
-        in_par=in_par,
-        out_lo=np.array([v.low for v in fis.outputs]),
-        out_hi=np.array([v.high for v in fis.outputs]),
-        out_first=out_first,
-        out_kind=out_kind,
-        out_par=out_par,
-        out_centre=out_centre,
-        out_linear=out_linear,
-        out_vx=out_vx,
-        out_vy=out_vy,
-        out_nv=out_nv,
-        out_ref=out_ref,
-        rule_ant=rule_ant,
-        rule_conn=rule_conn,
-        rule_w=rule_w,
-        rule_cons=rule_cons,
-        nofire_val=nofire,
-        state=np.zeros(n_out),
-        has_state=np.zeros(n_out),
-        s_mu=np.zeros(T_in),
-        s_fire=np.zeros(n_rules),
-        s_lev=np.zeros(T_out),
-        s_shterm=np.zeros(n_shapes, dtype=np.int64),
-        s_shlev=np.zeros(n_shapes),
-        s_fa=np.zeros(n_shapes),
-        s_fb=np.zeros(n_shapes),
-        s_bp=np.zeros(nb),
-        s_sa=np.zeros(n_pieces),
-        s_sb=np.zeros(n_pieces),
-        s_sfa=np.zeros(n_pieces),
-        s_sfb=np.zeros(n_pieces),
-        s_stack=np.zeros((200, 2)),
-        sk_in_u=np.concatenate(in_u),
-        sk_in_off=sk_in_off,
-        sk_in_mf=sk_in_mf,
-        sk_out_u=np.concatenate(out_u),
-        sk_out_off=sk_out_off,
-        sk_out_mf=sk_out_mf,
-        s_u=np.zeros(n_buf),
-        s_m=np.zeros(n_buf),
-        fast_i=fast_i,
-        fast_f=fast_f,
-    ))
+    return pack(
+        FISData(
+            iopt=iopt,
+            in_lo=in_lo,
+            in_hi=in_hi,
+            in_var=in_var,
+            in_kind=in_kind,
+            in_par=in_par,
+            out_lo=np.array([v.low for v in fis.outputs]),
+            out_hi=np.array([v.high for v in fis.outputs]),
+            out_first=out_first,
+            out_kind=out_kind,
+            out_par=out_par,
+            out_centre=out_centre,
+            out_linear=out_linear,
+            out_vx=out_vx,
+            out_vy=out_vy,
+            out_nv=out_nv,
+            out_ref=out_ref,
+            rule_ant=rule_ant,
+            rule_conn=rule_conn,
+            rule_w=rule_w,
+            rule_cons=rule_cons,
+            nofire_val=nofire,
+            state=np.zeros(n_out),
+            has_state=np.zeros(n_out),
+            s_mu=np.zeros(T_in),
+            s_fire=np.zeros(n_rules),
+            s_lev=np.zeros(T_out),
+            s_shterm=np.zeros(n_shapes, dtype=np.int64),
+            s_shlev=np.zeros(n_shapes),
+            s_fa=np.zeros(n_shapes),
+            s_fb=np.zeros(n_shapes),
+            s_bp=np.zeros(nb),
+            s_sa=np.zeros(n_pieces),
+            s_sb=np.zeros(n_pieces),
+            s_sfa=np.zeros(n_pieces),
+            s_sfb=np.zeros(n_pieces),
+            s_stack=np.zeros((200, 2)),
+            sk_in_u=np.concatenate(in_u),
+            sk_in_off=sk_in_off,
+            sk_in_mf=sk_in_mf,
+            sk_out_u=np.concatenate(out_u),
+            sk_out_off=sk_out_off,
+            sk_out_mf=sk_out_mf,
+            s_u=np.zeros(n_buf),
+            s_m=np.zeros(n_buf),
+            fast_i=fast_i,
+            fast_f=fast_f,
+        )
+    )
 
 
 def compile_fis(fis: FIS) -> CompiledFIS:
     """Lower ``fis`` and return ``CompiledFIS(fn, data)``.
 
-    ``fn`` is the generated straight-line ``eval_first`` of :mod:`uvms.fuzzy._codegen`
-    when the system qualifies, else :func:`uvms.fuzzy._kernel.eval_first`; both
+    ``fn`` is the generated straight-line ``eval_first`` of ``uvms.fuzzy._codegen``
+    when the system qualifies, else ``uvms.fuzzy._kernel.eval_first``; both
     read the same ``data``.
     """
     data = build_data(fis)
@@ -393,16 +424,17 @@ def compile_fis(fis: FIS) -> CompiledFIS:
     return CompiledFIS(K.eval_first, data)
 
 
-def batch_function(kern: CompiledFIS):  # noqa: ANN201 - a numba dispatcher
-    """The ``eval_batch(data, xs, out)`` that goes with ``kern.fn`` (same module)."""
-    return sys.modules[kern.fn.py_func.__module__].eval_batch
+def batch_function(kern: CompiledFIS) -> Callable[..., None]:
+    """The ``eval_batch(data, xs, out)`` that goes with ``kern.fn`` (same module): a Numba dispatcher."""
+    batch: Callable[..., None] = sys.modules[kern.fn.py_func.__module__].eval_batch
+    return batch
 
 
-def _input_columns(fis: FIS, args: tuple, kwargs: Mapping[str, Any]) -> list[np.ndarray]:
+def _input_columns(fis: FIS, args: tuple[Any, ...], kwargs: Mapping[str, Any]) -> list[np.ndarray]:
     names = [v.name for v in fis.inputs]
     if len(args) > len(names):
         raise ConfigError("inputs", f"got {len(args)} positional values", f"{len(names)}: {', '.join(names)}")
-    values: dict[str, Any] = dict(zip(names, args))
+    values: dict[str, Any] = dict(zip(names, args, strict=False))  # fewer positional values: the rest by name
     for k, v in kwargs.items():
         if k not in names:
             raise ConfigError("inputs", f"unknown input {k!r}", ", ".join(names))
@@ -424,7 +456,7 @@ def _input_columns(fis: FIS, args: tuple, kwargs: Mapping[str, Any]) -> list[np.
     return cols
 
 
-def evaluate_fis(fis: FIS, args: tuple, kwargs: Mapping[str, Any], output: str | int | None) -> Any:
+def evaluate_fis(fis: FIS, args: tuple[Any, ...], kwargs: Mapping[str, Any], output: str | int | None) -> Any:
     """Scalar and batch evaluation behind :meth:`FIS.evaluate` (same kernel as ``compile``)."""
     cols = _input_columns(fis, args, kwargs)
     try:
@@ -462,7 +494,7 @@ def evaluate_fis(fis: FIS, args: tuple, kwargs: Mapping[str, Any], output: str |
     return _shape_out(out[:, j], shape)
 
 
-def _shape_out(col: np.ndarray, shape: tuple) -> Any:
+def _shape_out(col: np.ndarray, shape: tuple[int, ...]) -> Any:
     if shape == ():
         return float(col[0])
     return col.reshape(shape)

@@ -22,15 +22,16 @@ from __future__ import annotations
 import math
 import os
 import re
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from uvms.errors import ConfigError, FileFormatError
-from uvms.validation import decode_utf8
 from uvms.fileio import write_text_atomic
 from uvms.fuzzy.model import FIS, MODES, N_SAMPLES_MAX, NO_FIRE, Rule, Variable
 from uvms.fuzzy.terms import Term
+from uvms.validation import decode_utf8
 
 # ----------------------------------------------------------------- mappings
 _MATLAB_MF = {  # MATLAB name -> (our kind, MATLAB order -> our order)
@@ -77,7 +78,7 @@ def _num(v: float) -> str:
 
 
 # ----------------------------------------------------------------- public API
-def load_fis(path_or_name: str | os.PathLike, **options: Any) -> FIS:
+def load_fis(path_or_name: str | os.PathLike[str], **options: Any) -> FIS:
     """Load a FIS.
 
     Parameters
@@ -109,7 +110,7 @@ def load_fis(path_or_name: str | os.PathLike, **options: Any) -> FIS:
     return fis.replace(**options) if options else fis
 
 
-def read_text_file(path: str | os.PathLike, shown: str | None = None) -> str:
+def read_text_file(path: str | os.PathLike[str], shown: str | None = None) -> str:
     """The UTF-8 text of ``path`` (a leading byte-order mark is dropped).
 
     Raises
@@ -133,7 +134,7 @@ def _show(text: str, limit: int = 60) -> str:
     return r if len(r) <= limit else r[: limit - 4] + "...'"
 
 
-def save_fis(fis: FIS, path: str | os.PathLike) -> Path:
+def save_fis(fis: FIS, path: str | os.PathLike[str]) -> Path:
     """Write ``fis`` as ``.fis`` or ``.fll`` (by extension), atomically.
 
     Parameters
@@ -186,15 +187,23 @@ def to_fis_text(fis: FIS) -> str:
         out.append(f"UVMSNoFireValue={_num(fis.no_fire_value)}")
     for section, variables in (("Input", fis.inputs), ("Output", fis.outputs)):
         for i, v in enumerate(variables, 1):
-            out += ["", f"[{section}{i}]", f"Name='{v.name}'", f"Range=[{_num(v.low)} {_num(v.high)}]", f"NumMFs={len(v.terms)}"]
+            out += [
+                "",
+                f"[{section}{i}]",
+                f"Name='{v.name}'",
+                f"Range=[{_num(v.low)} {_num(v.high)}]",
+                f"NumMFs={len(v.terms)}",
+            ]
             for j, t in enumerate(v.terms, 1):
+                params: Sequence[float]
                 if t.kind == "piecewise_linear":
                     mname, params = "pwlmf", t.params
                 else:
                     mname, order = _KIND_TO_MATLAB[t.kind]
-                    params = [0.0] * len(order)
+                    reordered = [0.0] * len(order)
                     for src, dst in enumerate(order):
-                        params[src] = t.params[dst]
+                        reordered[src] = t.params[dst]
+                    params = reordered
                 out.append(f"MF{j}='{t.name}':'{mname}',[{' '.join(_num(p) for p in params)}]")
     out += ["", "[Rules]"]
     for i, r in enumerate(fis.rules):
@@ -248,7 +257,9 @@ def _int(v: str, path: str, line: int, key: str) -> int:
     t = v.strip()
     if not re.fullmatch(rf"[+-]?[0-9]{{1,{_MAX_INT_DIGITS}}}", t):
         if re.fullmatch(r"[+-]?[0-9]+", t):
-            raise FileFormatError(path, line, f"{key}: integer with {len(t.lstrip('+-'))} digits is out of range")
+            raise FileFormatError(
+                path, line, f"{key}: integer with {len(t.lstrip('+-'))} digits is out of range"
+            )
         raise FileFormatError(path, line, f"{key}: expected an integer, got {_show(v)}")
     return int(t)
 
@@ -301,9 +312,15 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
     opts: dict[str, Any] = {}
     no, v = sys_get("Name", "'fis'")
     opts["name"] = _unquote(v, path, no)
-    for key, field in (("AndMethod", "and_method"), ("OrMethod", "or_method"), ("ImpMethod", "implication"),
-                       ("AggMethod", "aggregation"), ("DefuzzMethod", "defuzzifier"), ("UVMSMode", "mode"),
-                       ("UVMSNoFire", "no_fire")):
+    for key, field in (
+        ("AndMethod", "and_method"),
+        ("OrMethod", "or_method"),
+        ("ImpMethod", "implication"),
+        ("AggMethod", "aggregation"),
+        ("DefuzzMethod", "defuzzifier"),
+        ("UVMSMode", "mode"),
+        ("UVMSNoFire", "no_fire"),
+    ):
         if key in system:
             no, v = system[key]
             opts[field] = _unquote(v, path, no)
@@ -326,19 +343,29 @@ def parse_fis(text: str, path: str = "<string>") -> FIS:
         if m:
             target = inputs if m.group(1) == "Input" else outputs
             if not _is_number(m.group(2), len(target) + 1):
-                raise FileFormatError(path, sec_no, f"[{_show(name)[1:-1]}] out of order "
-                                                    f"(expected {m.group(1)}{len(target) + 1})")
+                raise FileFormatError(
+                    path,
+                    sec_no,
+                    f"[{_show(name)[1:-1]}] out of order (expected {m.group(1)}{len(target) + 1})",
+                )
             target.append(_fis_variable(lines, path, sec_no))
         elif name == "Rules":
             rule_lines = lines
             rules_no = sec_no
         else:
-            raise FileFormatError(path, sec_no, f"unknown section [{_show(name)[1:-1]}] "
-                                                "(allowed: System, InputN, OutputN, Rules)")
+            raise FileFormatError(
+                path,
+                sec_no,
+                f"unknown section [{_show(name)[1:-1]}] (allowed: System, InputN, OutputN, Rules)",
+            )
     if len(inputs) != n_in:
-        raise FileFormatError(path, system["NumInputs"][0], f"NumInputs={n_in} but {len(inputs)} [Input] sections")
+        raise FileFormatError(
+            path, system["NumInputs"][0], f"NumInputs={n_in} but {len(inputs)} [Input] sections"
+        )
     if len(outputs) != n_out:
-        raise FileFormatError(path, system["NumOutputs"][0], f"NumOutputs={n_out} but {len(outputs)} [Output] sections")
+        raise FileFormatError(
+            path, system["NumOutputs"][0], f"NumOutputs={n_out} but {len(outputs)} [Output] sections"
+        )
     if rules_no is None:
         raise FileFormatError(path, len(text.splitlines()), "no [Rules] section")
     rules = []
@@ -362,21 +389,29 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
         if mm:
             idx, tname, mtype, ptxt = mm.groups()
             if not _is_number(idx, len(terms) + 1):
-                raise FileFormatError(path, no, f"MF{_show(idx)[1:-1]} out of order (expected MF{len(terms) + 1})")
+                raise FileFormatError(
+                    path, no, f"MF{_show(idx)[1:-1]} out of order (expected MF{len(terms) + 1})"
+                )
             params = _numbers(ptxt, path, no, f"MF{idx}")
             if mtype == "pwlmf":
                 kind, ours = "piecewise_linear", tuple(params)
             elif mtype in _MATLAB_MF:
                 kind, order = _MATLAB_MF[mtype]
                 if len(params) != len(order):
-                    raise FileFormatError(path, no, f"{mtype} needs {len(order)} parameters, got {len(params)}")
+                    raise FileFormatError(
+                        path, no, f"{mtype} needs {len(order)} parameters, got {len(params)}"
+                    )
                 ours_l = [0.0] * len(order)
                 for src, dst in enumerate(order):
                     ours_l[dst] = params[src]
                 ours = tuple(ours_l)
             else:
-                raise FileFormatError(path, no, f"unknown membership function type {_show(mtype)} "
-                                      f"(allowed: {', '.join(list(_MATLAB_MF) + ['pwlmf'])})")
+                raise FileFormatError(
+                    path,
+                    no,
+                    f"unknown membership function type {_show(mtype)} "
+                    f"(allowed: {', '.join(list(_MATLAB_MF) + ['pwlmf'])})",
+                )
             try:
                 terms.append(Term(tname, kind, ours))
             except ConfigError as exc:
@@ -384,7 +419,9 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
             continue
         m = _KV.match(line)
         if not m:
-            raise FileFormatError(path, no, f"expected Key=value or MFn='name':'type',[params], got {_show(line)}")
+            raise FileFormatError(
+                path, no, f"expected Key=value or MFn='name':'type',[params], got {_show(line)}"
+            )
         key, v = m.groups()
         if key == "Name":
             name = (no, _unquote(v, path, no))
@@ -396,8 +433,11 @@ def _fis_variable(lines: list[tuple[int, str]], path: str, sec_no: int) -> Varia
         elif key == "NumMFs":
             num_mfs = (no, _int(v, path, no, "NumMFs"))
         else:
-            raise FileFormatError(path, no, f"unknown key {_show(key)} in a variable section (allowed: Name, Range, "
-                                            "NumMFs, MFn)")
+            raise FileFormatError(
+                path,
+                no,
+                f"unknown key {_show(key)} in a variable section (allowed: Name, Range, NumMFs, MFn)",
+            )
     if name is None or rng is None:
         raise FileFormatError(path, sec_no, "variable section needs Name and Range")
     if num_mfs is not None and num_mfs[1] != len(terms):
@@ -418,9 +458,13 @@ def _fis_rule(line: str, no: int, path: str, inputs: list[Variable], outputs: li
     outs = _numbers(m.group(2), path, no, "rule outputs")
     weight = _numbers(m.group(3), path, no, "rule weight")
     if len(ins) != len(inputs):
-        raise FileFormatError(path, no, f"rule has {len(ins)} input entries, the system has {len(inputs)} inputs")
+        raise FileFormatError(
+            path, no, f"rule has {len(ins)} input entries, the system has {len(inputs)} inputs"
+        )
     if len(outs) != len(outputs):
-        raise FileFormatError(path, no, f"rule has {len(outs)} output entries, the system has {len(outputs)} outputs")
+        raise FileFormatError(
+            path, no, f"rule has {len(outs)} output entries, the system has {len(outputs)} outputs"
+        )
     if not _is_number(m.group(4), 1) and not _is_number(m.group(4), 2):
         raise FileFormatError(path, no, f"connective must be 1 (and) or 2 (or), got {_show(m.group(4))}")
     conn = int(m.group(4))
@@ -434,18 +478,23 @@ def _fis_rule(line: str, no: int, path: str, inputs: list[Variable], outputs: li
         return None
 
     ant = []
-    for v, idx, txt in zip(inputs, ins, ins_txt):
+    for v, idx, txt in zip(inputs, ins, ins_txt, strict=True):
         k = index(idx)
         if k is None or abs(k) > len(v.terms):
-            raise FileFormatError(path, no, f"input {v.name!r} has no MF {_show(txt)[1:-1]} "
-                                            f"(allowed: -{len(v.terms)}..{len(v.terms)})")
+            raise FileFormatError(
+                path,
+                no,
+                f"input {v.name!r} has no MF {_show(txt)[1:-1]} (allowed: -{len(v.terms)}..{len(v.terms)})",
+            )
         if k:
             ant.append((v.name, v.terms[abs(k) - 1].name, k < 0))
     con = []
-    for v, idx, txt in zip(outputs, outs, outs_txt):
+    for v, idx, txt in zip(outputs, outs, outs_txt, strict=True):
         k = index(idx)
         if k is None or k < 0 or k > len(v.terms):
-            raise FileFormatError(path, no, f"output {v.name!r} has no MF {_show(txt)[1:-1]} (allowed: 0..{len(v.terms)})")
+            raise FileFormatError(
+                path, no, f"output {v.name!r} has no MF {_show(txt)[1:-1]} (allowed: 0..{len(v.terms)})"
+            )
         if k:
             con.append((v.name, v.terms[k - 1].name))
     try:
@@ -463,26 +512,46 @@ def to_fll_text(fis: FIS) -> str:
     out = [f"Engine: {fis.name}"]
     extra = {k: getattr(fis, k) for k in _FIS_DEFAULTS if getattr(fis, k) != _FIS_DEFAULTS[k]}
     if extra:
-        out.append("# uvms: " + " ".join(f"{k}={v if not isinstance(v, float) else _num(v)}" for k, v in extra.items()))
+        out.append(
+            "# uvms: "
+            + " ".join(f"{k}={v if not isinstance(v, float) else _num(v)}" for k, v in extra.items())
+        )
 
     def terms(v: Variable) -> list[str]:
-        return [f"  term: {t.name} {_KIND_TO_FLL[t.kind]} {' '.join(_num(p) for p in t.params)}" for t in v.terms]
+        return [
+            f"  term: {t.name} {_KIND_TO_FLL[t.kind]} {' '.join(_num(p) for p in t.params)}" for t in v.terms
+        ]
 
     for v in fis.inputs:
-        out += [f"InputVariable: {v.name}", "  enabled: true", f"  range: {_num(v.low)} {_num(v.high)}",
-                "  lock-range: false"] + terms(v)
+        out += [
+            f"InputVariable: {v.name}",
+            "  enabled: true",
+            f"  range: {_num(v.low)} {_num(v.high)}",
+            "  lock-range: false",
+        ] + terms(v)
     for v in fis.outputs:
         if fis.no_fire == "raise":
             default = "nan"
         else:
             default = _num(0.5 * (v.low + v.high) if fis.no_fire_value is None else fis.no_fire_value)
-        out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {_num(v.low)} {_num(v.high)}",
-                "  lock-range: false", f"  aggregation: {sinv[fis.aggregation]}",
-                f"  defuzzifier: {dinv[fis.defuzzifier]} {fis.n_samples}", f"  default: {default}",
-                f"  lock-previous: {'true' if fis.no_fire == 'hold' else 'false'}"] + terms(v)
-    out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {inv[fis.and_method]}",
-            f"  disjunction: {sinv[fis.or_method]}", f"  implication: {inv[fis.implication]}",
-            "  activation: General"]
+        out += [
+            f"OutputVariable: {v.name}",
+            "  enabled: true",
+            f"  range: {_num(v.low)} {_num(v.high)}",
+            "  lock-range: false",
+            f"  aggregation: {sinv[fis.aggregation]}",
+            f"  defuzzifier: {dinv[fis.defuzzifier]} {fis.n_samples}",
+            f"  default: {default}",
+            f"  lock-previous: {'true' if fis.no_fire == 'hold' else 'false'}",
+        ] + terms(v)
+    out += [
+        "RuleBlock: rules",
+        "  enabled: true",
+        f"  conjunction: {inv[fis.and_method]}",
+        f"  disjunction: {sinv[fis.or_method]}",
+        f"  implication: {inv[fis.implication]}",
+        "  activation: General",
+    ]
     out += [f"  rule: {r.text()}" for r in fis.rules]
     return "\n".join(out) + "\n"
 
@@ -490,7 +559,9 @@ def to_fll_text(fis: FIS) -> str:
 _RULE_LIT = re.compile(r"^(\w+)\s+is\s+(not\s+)?(\w+)$")
 
 
-def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], outs: dict[str, Variable]) -> Rule:
+def _parse_rule_text(
+    text: str, no: int, path: str, ins: dict[str, Variable], outs: dict[str, Variable]
+) -> Rule:
     t = text.strip()
     weight = 1.0
     m = re.match(r"^(.*)\swith\s+(\S+)$", t)
@@ -509,29 +580,49 @@ def _parse_rule_text(text: str, no: int, path: str, ins: dict[str, Variable], ou
     words = re.split(r"\s+(and|or)\s+", lhs)
     lits, conns = words[0::2], set(words[1::2])
     if len(conns) > 1:
-        raise FileFormatError(path, no, "a rule mixing 'and' and 'or' is not supported (one connective per rule)")
+        raise FileFormatError(
+            path, no, "a rule mixing 'and' and 'or' is not supported (one connective per rule)"
+        )
     ant = []
     for lit in lits:
         mm = _RULE_LIT.match(lit.strip())
         if not mm:
-            raise FileFormatError(path, no, f"cannot read {_show(lit)} (expected 'variable is [not] term'; "
-                                            "hedges are unsupported)")
+            raise FileFormatError(
+                path,
+                no,
+                f"cannot read {_show(lit)} (expected 'variable is [not] term'; hedges are unsupported)",
+            )
         var, neg, term = mm.groups()
         if var not in ins:
-            raise FileFormatError(path, no, f"rule names unknown input variable {var!r} (allowed: {', '.join(ins)})")
+            raise FileFormatError(
+                path, no, f"rule names unknown input variable {var!r} (allowed: {', '.join(ins)})"
+            )
         if term not in [x.name for x in ins[var].terms]:
-            raise FileFormatError(path, no, f"input {var!r} has no term {term!r} (allowed: {', '.join(x.name for x in ins[var].terms)})")
+            raise FileFormatError(
+                path,
+                no,
+                f"input {var!r} has no term {term!r} (allowed: {', '.join(x.name for x in ins[var].terms)})",
+            )
         ant.append((var, term, bool(neg)))
     con = []
     for part in re.split(r"\s+and\s+", rhs):
         mm = _RULE_LIT.match(part.strip())
         if not mm or mm.group(2):
-            raise FileFormatError(path, no, f"cannot read consequent {_show(part)} (expected 'variable is term')")
+            raise FileFormatError(
+                path, no, f"cannot read consequent {_show(part)} (expected 'variable is term')"
+            )
         var, _, term = mm.groups()
         if var not in outs:
-            raise FileFormatError(path, no, f"rule names unknown output variable {var!r} (allowed: {', '.join(outs)})")
+            raise FileFormatError(
+                path, no, f"rule names unknown output variable {var!r} (allowed: {', '.join(outs)})"
+            )
         if term not in [x.name for x in outs[var].terms]:
-            raise FileFormatError(path, no, f"output {var!r} has no term {term!r} (allowed: {', '.join(x.name for x in outs[var].terms)})")
+            raise FileFormatError(
+                path,
+                no,
+                f"output {var!r} has no term {term!r} "
+                f"(allowed: {', '.join(x.name for x in outs[var].terms)})",
+            )
         con.append((var, term))
     try:
         return Rule(tuple(ant), tuple(con), conns.pop() if conns else "and", weight)
@@ -553,7 +644,7 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
         last_line = no
         line = raw.strip()
         if line.startswith("# uvms:"):
-            for item in line[len("# uvms:"):].split():
+            for item in line[len("# uvms:") :].split():
                 k, _, v = item.partition("=")
                 if k == "n_samples":
                     opts[k] = _n_samples(v, path, no, k)
@@ -562,11 +653,16 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
                 elif k in ("mode", "no_fire"):
                     allowed = MODES if k == "mode" else NO_FIRE
                     if v not in allowed:
-                        raise FileFormatError(path, no, f"uvms option {k}={_show(v)} (allowed: {', '.join(allowed)})")
+                        raise FileFormatError(
+                            path, no, f"uvms option {k}={_show(v)} (allowed: {', '.join(allowed)})"
+                        )
                     opts[k] = v
                 else:
-                    raise FileFormatError(path, no, f"unknown uvms option {_show(k)} "
-                                                    "(allowed: mode, n_samples, no_fire, no_fire_value)")
+                    raise FileFormatError(
+                        path,
+                        no,
+                        f"unknown uvms option {_show(k)} (allowed: mode, n_samples, no_fire, no_fire_value)",
+                    )
             continue
         if not line or line.startswith("#"):
             continue
@@ -580,7 +676,9 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
             current = None
         elif key in ("InputVariable", "OutputVariable"):
             if not re.fullmatch(r"\w+", value):
-                raise FileFormatError(path, no, f"bad variable name {_show(value)} (allowed: letters, digits, _)")
+                raise FileFormatError(
+                    path, no, f"bad variable name {_show(value)} (allowed: letters, digits, _)"
+                )
             current = {"name": value, "line": no, "terms": [], "kind": key}
             (inputs if key == "InputVariable" else outputs).append(current)
         elif key == "RuleBlock":
@@ -605,13 +703,20 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
                 raise FileFormatError(path, no, f"expected 'term: name Type params...', got {_show(value)}")
             tname, ttype = parts[0], parts[1]
             if ttype not in _FLL_TERM:
-                raise FileFormatError(path, no, f"unknown term type {_show(ttype)} (allowed: {', '.join(_FLL_TERM)})")
+                raise FileFormatError(
+                    path, no, f"unknown term type {_show(ttype)} (allowed: {', '.join(_FLL_TERM)})"
+                )
             params = _numbers(" ".join(parts[2:]), path, no, f"term {tname}")
             try:
                 current["terms"].append(Term(tname, _FLL_TERM[ttype], tuple(params)))
             except ConfigError as exc:
                 raise FileFormatError(path, no, str(exc)) from None
-        elif current["kind"] == "OutputVariable" and key in ("aggregation", "defuzzifier", "default", "lock-previous"):
+        elif current["kind"] == "OutputVariable" and key in (
+            "aggregation",
+            "defuzzifier",
+            "default",
+            "lock-previous",
+        ):
             if key == "lock-previous" and value not in ("true", "false"):
                 raise FileFormatError(path, no, f"lock-previous: got {_show(value)} (allowed: true, false)")
             if key == "default":

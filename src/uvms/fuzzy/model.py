@@ -2,7 +2,7 @@
 
 A :class:`FIS` is a frozen, validated description.  It evaluates itself three
 ways that share one compiled system (:mod:`uvms.fuzzy.compiled`: the generated
-code of :mod:`uvms.fuzzy._codegen` or the kernels of :mod:`uvms.fuzzy._kernel`):
+code of ``uvms.fuzzy._codegen`` or the kernels of :mod:`uvms.fuzzy._kernel`):
 
 - ``fis.evaluate(s, sdot)``: scalars give a float, arrays (broadcast) give an
   array; inputs are clipped to each input variable's range;
@@ -31,8 +31,20 @@ from uvms.fuzzy.terms import Term
 from uvms.validation import check_real
 
 __all__ = [
-    "AGGREGATIONS", "AND_METHODS", "DEFUZZIFIERS", "FIS", "IMPLICATIONS", "MODES", "NO_FIRE",
-    "N_SAMPLES_MAX", "OR_METHODS", "RANGE_MAX", "RANGE_MIN_WIDTH", "RANGE_MIN_REL_WIDTH", "Rule", "Variable",
+    "AGGREGATIONS",
+    "AND_METHODS",
+    "DEFUZZIFIERS",
+    "FIS",
+    "IMPLICATIONS",
+    "MODES",
+    "NO_FIRE",
+    "N_SAMPLES_MAX",
+    "OR_METHODS",
+    "RANGE_MAX",
+    "RANGE_MIN_WIDTH",
+    "RANGE_MIN_REL_WIDTH",
+    "Rule",
+    "Variable",
     "as_variable",
 ]
 
@@ -48,8 +60,10 @@ RANGE_MIN_WIDTH = 1e-150
 #: Smallest width relative to the range's largest end: below it float64 resolves the range
 #: with fewer than about 7 significant digits.
 RANGE_MIN_REL_WIDTH = 1e-9
-_RANGE_ALLOWED = (f"finite low < high, |low|, |high| <= {RANGE_MAX:g}, high - low >= {RANGE_MIN_WIDTH:g} "
-                  f"and >= {RANGE_MIN_REL_WIDTH:g} * max(|low|, |high|)")
+_RANGE_ALLOWED = (
+    f"finite low < high, |low|, |high| <= {RANGE_MAX:g}, high - low >= {RANGE_MIN_WIDTH:g} "
+    f"and >= {RANGE_MIN_REL_WIDTH:g} * max(|low|, |high|)"
+)
 
 
 @dataclass(frozen=True)
@@ -81,12 +95,16 @@ class Variable:
             raise ConfigError(f"{self.name}.range", f"empty range [{lo:g}, {hi:g}]", "low < high")
         big = max(abs(lo), abs(hi))
         if big > RANGE_MAX:
-            raise ConfigError(f"{self.name}.range", f"[{lo:g}, {hi:g}] is too large for float64 integration",
-                              _RANGE_ALLOWED)
+            raise ConfigError(
+                f"{self.name}.range", f"[{lo:g}, {hi:g}] is too large for float64 integration", _RANGE_ALLOWED
+            )
         width = hi - lo
         if width < RANGE_MIN_WIDTH or width < RANGE_MIN_REL_WIDTH * big:
-            raise ConfigError(f"{self.name}.range", f"[{lo:.17g}, {hi:.17g}] is too narrow for float64 integration",
-                              _RANGE_ALLOWED)
+            raise ConfigError(
+                f"{self.name}.range",
+                f"[{lo:.17g}, {hi:.17g}] is too narrow for float64 integration",
+                _RANGE_ALLOWED,
+            )
         object.__setattr__(self, "low", lo)
         object.__setattr__(self, "high", hi)
         terms = tuple(self.terms)
@@ -99,13 +117,11 @@ class Variable:
                 raise ConfigError(f"{self.name}.terms", f"duplicate term name {n!r}")
 
     def term_index(self, name: str) -> int:
-        """Index of the term called ``name``; :class:`ConfigError` if there is none."""
+        """Index of the term called ``name``; :class:`~uvms.errors.ConfigError` if there is none."""
         for i, t in enumerate(self.terms):
             if t.name == name:
                 return i
-        raise ConfigError(
-            f"{self.name}", f"unknown term {name!r}", ", ".join(t.name for t in self.terms)
-        )
+        raise ConfigError(f"{self.name}", f"unknown term {name!r}", ", ".join(t.name for t in self.terms))
 
 
 @dataclass(frozen=True)
@@ -217,10 +233,12 @@ class FIS:
     defuzzifier: str = "centroid"
     mode: str = "exact"
     n_samples: int = 101
-    universes: Mapping[str, Any] | tuple | None = None
+    universes: Mapping[str, Any] | tuple[tuple[str, Any], ...] | None = None
     no_fire: str = "default"
     no_fire_value: float | None = None
-    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
+    _cache: dict[str, CompiledFIS] = field(
+        default_factory=dict, init=False, repr=False, compare=False, hash=False
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inputs", tuple(self.inputs))
@@ -247,8 +265,11 @@ class FIS:
         for n in names:
             if names.count(n) > 1:
                 raise ConfigError("fis.variables", f"duplicate variable name {n!r}")
-        if (isinstance(self.n_samples, bool) or not isinstance(self.n_samples, (int, np.integer))
-                or not 2 <= self.n_samples <= N_SAMPLES_MAX):
+        if (
+            isinstance(self.n_samples, bool)
+            or not isinstance(self.n_samples, (int, np.integer))
+            or not 2 <= self.n_samples <= N_SAMPLES_MAX
+        ):
             raise ConfigError("fis.n_samples", f"got {_short(self.n_samples)}", f"integer 2..{N_SAMPLES_MAX}")
         object.__setattr__(self, "n_samples", int(self.n_samples))
         if self.no_fire_value is not None:
@@ -279,20 +300,26 @@ class FIS:
                 if name not in names:
                     raise ConfigError("fis.universes", f"unknown variable {name!r}", ", ".join(names))
                 arr = np.asarray(values, dtype=np.float64).ravel()
-                if (arr.size < 2 or arr.size > N_SAMPLES_MAX or not np.all(np.isfinite(arr))
-                        or np.any(np.diff(arr) <= 0)):
-                    raise ConfigError(f"fis.universes.{name}", "must be 2 to 10**6 finite, strictly increasing values")
+                if (
+                    arr.size < 2
+                    or arr.size > N_SAMPLES_MAX
+                    or not np.all(np.isfinite(arr))
+                    or np.any(np.diff(arr) <= 0)
+                ):
+                    raise ConfigError(
+                        f"fis.universes.{name}", "must be 2 to 10**6 finite, strictly increasing values"
+                    )
                 frozen.append((str(name), tuple(float(v) for v in arr)))
             object.__setattr__(self, "universes", tuple(sorted(frozen)))
 
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, Any]:
         # the compiled kernel (scratch, held state) is not part of the description:
         # a pickle holds the description only
         state = dict(self.__dict__)
         state["_cache"] = {}
         return state
 
-    def __setstate__(self, state: dict) -> None:
+    def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
     # --------------------------------------------------------------- queries
@@ -308,7 +335,9 @@ class FIS:
         for i, v in enumerate(self.outputs):
             if v.name == name:
                 return i
-        raise ConfigError("rule", f"unknown output variable {name!r}", ", ".join(v.name for v in self.outputs))
+        raise ConfigError(
+            "rule", f"unknown output variable {name!r}", ", ".join(v.name for v in self.outputs)
+        )
 
     def resolve_rule(self, i: int, r: Rule) -> tuple[list[tuple[int, int, bool]], list[tuple[int, int]]]:
         """Indices ``([(input, term, negated)], [(output, term)])`` of rule ``i``."""
@@ -379,7 +408,9 @@ def _short(value: object, limit: int = 40) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def as_variable(name: str, low: float, high: float, terms: Sequence[tuple[str, str, Sequence[float]]]) -> Variable:
+def as_variable(
+    name: str, low: float, high: float, terms: Sequence[tuple[str, str, Sequence[float]]]
+) -> Variable:
     """Build a :class:`Variable` from plain tuples.
 
     Parameters

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,12 +17,16 @@ from uvms.errors import ConfigError
 from uvms.fileio import atomic_path
 from uvms.fuzzy.model import FIS, Variable
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
 #: Largest surface grid per axis: 2001**2 = 4e6 evaluations (about 0.3 s and 100 MB of
 #: arrays); Matplotlib draws at most 50 x 50 facets of it anyway.
 RESOLUTION_MAX = 2001
 
 
-def check_out_dir(out_dir: str | os.PathLike, option: str = "out_dir") -> Path:
+def check_out_dir(out_dir: str | os.PathLike[str], option: str = "out_dir") -> Path:
     """Refuse an empty path or an existing non-folder as output folder (creates nothing).
 
     Raises
@@ -36,18 +41,22 @@ def check_out_dir(out_dir: str | os.PathLike, option: str = "out_dir") -> Path:
     for p in (path, *path.parents):
         if p.exists() or p.is_symlink():
             if not p.is_dir():
-                what = "exists and is not a directory" if p == path else f"has a parent {str(p)!r} that is not a directory"
+                what = (
+                    "exists and is not a directory"
+                    if p == path
+                    else f"has a parent {str(p)!r} that is not a directory"
+                )
                 raise ConfigError(option, f"{str(path)!r} {what}", "a folder path")
             break
     return path
 
 
-def _save(fig, path: Path) -> None:  # noqa: ANN001 - matplotlib Figure
+def _save(fig: Figure, path: Path) -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format=path.suffix[1:], dpi=150)
 
 
-def plot_variable(v: Variable, ax, n: int = 1001) -> None:  # noqa: ANN001 - matplotlib Axes
+def plot_variable(v: Variable, ax: Axes, n: int = 1001) -> None:
     """Draw every term of ``v`` on ``ax``."""
     x = np.linspace(v.low, v.high, n)
     for t in v.terms:
@@ -65,8 +74,9 @@ def plot_variable(v: Variable, ax, n: int = 1001) -> None:  # noqa: ANN001 - mat
     ax.grid(alpha=0.3)
 
 
-def plot_fis(fis: FIS, out_dir: str | os.PathLike, formats: tuple[str, ...] = ("png", "svg"),
-             resolution: int = 81) -> list[Path]:
+def plot_fis(
+    fis: FIS, out_dir: str | os.PathLike[str], formats: tuple[str, ...] = ("png", "svg"), resolution: int = 81
+) -> list[Path]:
     """Write the membership-function figures and (for two inputs) the control surface.
 
     Parameters
@@ -84,14 +94,15 @@ def plot_fis(fis: FIS, out_dir: str | os.PathLike, formats: tuple[str, ...] = ("
     list of Path
         The files written.
     """
-    if (isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer))
-            or not 2 <= resolution <= RESOLUTION_MAX):
+    if (
+        isinstance(resolution, bool)
+        or not isinstance(resolution, (int, np.integer))
+        or not 2 <= resolution <= RESOLUTION_MAX
+    ):
         raise ConfigError("resolution", f"got {resolution!r}", f"integer 2..{RESOLUTION_MAX}")
     out = check_out_dir(out_dir)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Figures without pyplot: no backend is chosen or switched, so a caller's is left alone.
+    from matplotlib.figure import Figure
 
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -99,20 +110,20 @@ def plot_fis(fis: FIS, out_dir: str | os.PathLike, formats: tuple[str, ...] = ("
         raise ConfigError("out_dir", f"cannot create {str(out)!r}: {exc.strerror or exc}") from None
     written: list[Path] = []
     for v in fis.inputs + fis.outputs:
-        fig, ax = plt.subplots(figsize=(6, 3.2), constrained_layout=True)
+        fig = Figure(figsize=(6, 3.2), layout="constrained")
+        ax = fig.subplots()
         plot_variable(v, ax)
         for fmt in formats:
             p = out / f"mf_{v.name}.{fmt}"
             _save(fig, p)
             written.append(p)
-        plt.close(fig)
     if len(fis.inputs) == 2:
         a, b = fis.inputs
         xa = np.linspace(a.low, a.high, resolution)
         xb = np.linspace(b.low, b.high, resolution)
         A, B = np.meshgrid(xa, xb)
         Z = fis.evaluate(A, B, output=0)
-        fig = plt.figure(figsize=(6, 4.5), constrained_layout=True)
+        fig = Figure(figsize=(6, 4.5), layout="constrained")
         ax = fig.add_subplot(projection="3d")
         ax.plot_surface(A, B, Z, cmap="viridis", linewidth=0, antialiased=True)
         ax.set_xlabel(a.name)
@@ -123,5 +134,4 @@ def plot_fis(fis: FIS, out_dir: str | os.PathLike, formats: tuple[str, ...] = ("
             p = out / f"surface.{fmt}"
             _save(fig, p)
             written.append(p)
-        plt.close(fig)
     return written

@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import numba as nb
 import numpy as np
 
-from uvms.cache import cache_dir, cache_key, load_data
+from uvms.cache import cache_dir, cache_key, load_data, numba_cache_depends_on
 
 __all__ = ["EVALUATION_DEPS", "SurfaceTable", "fis_digest", "surface_table", "table_eval"]
 
@@ -47,11 +47,15 @@ class SurfaceTable(NamedTuple):
     """
 
     fn: Any
-    data: tuple
+    data: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True)
-def table_eval(data, x):
+def table_eval(data: tuple[np.ndarray, np.ndarray, np.ndarray], x: np.ndarray) -> float:
     """Bilinear interpolation of the sampled surface at ``x`` (clipped to the grid).
 
     Parameters
@@ -77,16 +81,18 @@ def table_eval(data, x):
     j = min(int(v), m1 - 1)
     fu = u - i
     fv = v - j
-    return ((1.0 - fu) * ((1.0 - fv) * values[i, j] + fv * values[i, j + 1])
-            + fu * ((1.0 - fv) * values[i + 1, j] + fv * values[i + 1, j + 1]))
+    return (1.0 - fu) * ((1.0 - fv) * values[i, j] + fv * values[i, j + 1]) + fu * (
+        (1.0 - fv) * values[i + 1, j] + fv * values[i + 1, j + 1]
+    )
 
 
 def _plain(obj: Any) -> Any:
     """A JSON value standing for ``obj``: dataclasses by class and fields, floats exactly."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {"class": type(obj).__name__,
-                "fields": {f.name: _plain(getattr(obj, f.name))
-                           for f in dataclasses.fields(obj) if f.compare}}
+        return {
+            "class": type(obj).__name__,
+            "fields": {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.compare},
+        }
     if isinstance(obj, (bool, str)) or obj is None:
         return obj
     if isinstance(obj, (int, np.integer)):
@@ -159,5 +165,11 @@ def surface_table(fis: Any, points: int = 401) -> SurfaceTable:
 
     values = load_data(path, make, dump=_npy, load=load)
     step = 2.0 / (points - 1)
-    return SurfaceTable(table_eval, (values, np.ascontiguousarray([-1.0, -1.0], dtype=np.float64),
-                                     np.ascontiguousarray([step, step], dtype=np.float64)))
+    return SurfaceTable(
+        table_eval,
+        (
+            values,
+            np.ascontiguousarray([-1.0, -1.0], dtype=np.float64),
+            np.ascontiguousarray([step, step], dtype=np.float64),
+        ),
+    )

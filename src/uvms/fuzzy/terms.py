@@ -27,6 +27,7 @@ fuzzylite's ``Discrete`` term does.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -77,7 +78,7 @@ class Term:
     name : str
         The linguistic label, e.g. ``"NB"``; letters, digits and ``_`` only.
     kind : str
-        One of :data:`KIND_CODES`.
+        One of ``KIND_CODES``.
     params : tuple of float
         Shape parameters in the order given in the module docstring.
     """
@@ -96,7 +97,9 @@ class Term:
         object.__setattr__(self, "params", p)
         for i, v in enumerate(p):
             if abs(v) > PARAM_MAX:
-                raise ConfigError(f"{field}.params[{i}]", f"too large, got {v:g}", f"|value| <= {PARAM_MAX:g}")
+                raise ConfigError(
+                    f"{field}.params[{i}]", f"too large, got {v:g}", f"|value| <= {PARAM_MAX:g}"
+                )
         need = N_PARAMS[self.kind]
         if need is not None and len(p) != need:
             raise ConfigError(f"{field}.params", f"{self.kind} needs {need} parameters, got {len(p)}")
@@ -118,9 +121,11 @@ class Term:
                 raise ConfigError(f"{field}.{name}", f"too small, got {p[i]:g}", f"|{name}| >= {SCALE_MIN:g}")
         if k == "piecewise_linear":
             if len(p) < 4 or len(p) % 2:
-                raise ConfigError(f"{field}.params", "piecewise_linear needs x1, y1, x2, y2, ... (>= 2 vertices)")
+                raise ConfigError(
+                    f"{field}.params", "piecewise_linear needs x1, y1, x2, y2, ... (>= 2 vertices)"
+                )
             xs, ys = p[0::2], p[1::2]
-            if any(b < a for a, b in zip(xs, xs[1:])):
+            if any(b < a for a, b in pairwise(xs)):
                 raise ConfigError(f"{field}.params", "piecewise_linear vertices must have non-decreasing x")
             if any(y < 0 or y > 1 for y in ys):
                 raise ConfigError(f"{field}.params", "piecewise_linear y values must lie in [0, 1]")
@@ -163,7 +168,7 @@ class Term:
             return p[0]
         xs, ys = self.vertices()
         top = max(ys)
-        at = [x for x, y in zip(xs, ys) if y == top]
+        at = [x for x, y in zip(xs, ys, strict=True) if y == top]
         return 0.5 * (min(at) + max(at))
 
     def __call__(self, x: np.ndarray | float) -> np.ndarray:
@@ -212,8 +217,8 @@ def membership(kind: str, p: tuple[float, ...], x: np.ndarray | float) -> np.nda
             y2[m] = (d - x[m]) / (d - c)
         return np.minimum(y1, y2)
     if kind == "gaussian":
-        m, s = p
-        return np.exp(-((x - m) ** 2) / (2.0 * s * s))
+        mean, s = p
+        return np.exp(-((x - mean) ** 2) / (2.0 * s * s))
     if kind == "gaussian2":
         m1, s1, m2, s2 = p
         left = np.where(x < m1, np.exp(-((x - m1) ** 2) / (2.0 * s1 * s1)), 1.0)
@@ -247,4 +252,3 @@ def _pwl_numpy(xs: np.ndarray, ys: np.ndarray, x: np.ndarray) -> np.ndarray:
     x0, x1, y0, y1 = xs[i - 1], xs[i], ys[i - 1], ys[i]
     y[mid] = y0 + (y1 - y0) * (x[mid] - x0) / (x1 - x0)
     return y
-

@@ -6,6 +6,8 @@ model of any spherical vehicle + DH manipulator described by a
 ``UVMSDescription``.  See ``docs/model.md`` for the conventions.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from uvms.model.analysis import mass_matrix_bounds, tdc_condition
 from uvms.model.description import DHLink, Mount, UVMSDescription, Vehicle
 from uvms.model.factory import build_model
@@ -37,11 +39,14 @@ __all__ = [
     "tdc_condition",
 ]
 
+if TYPE_CHECKING:  # the type checker sees the name; at run time __getattr__ imports it
+    from uvms.model.symbolic import SymbolicModel
+else:
 
-def __getattr__(name: str):
-    # SymbolicModel pulls in SymPy; import it only when asked for.
-    if name == "SymbolicModel":
-        from uvms.model.symbolic import SymbolicModel
+    def __getattr__(name: str) -> Any:
+        # SymbolicModel pulls in SymPy; import it only when asked for.
+        if name == "SymbolicModel":
+            from uvms.model.symbolic import SymbolicModel
 
-        return SymbolicModel
-    raise AttributeError(f"module 'uvms.model' has no attribute {name!r}")
+            return SymbolicModel
+        raise AttributeError(f"module 'uvms.model' has no attribute {name!r}")

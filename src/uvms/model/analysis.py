@@ -59,7 +59,7 @@ def angle_ranges(model: Model) -> dict[str, tuple[float, float]]:
     out = {}
     euler = "yaw" in model.names or "roll" in model.names
     middle = "roll" if getattr(model.params, "euler", "zyx") == "zxy" else "pitch"
-    for name, ang in zip(model.names, model.angular):
+    for name, ang in zip(model.names, model.angular, strict=True):
         if ang:
             lim = PITCH_LIMIT if (name == middle and euler) else math.pi
             out[name] = (-lim, lim)
@@ -116,7 +116,7 @@ def sample_configurations(model: Model, samples: int = 4096, seed: int = 0) -> n
         pts = np.zeros((0, 0))
     elif len(idx) <= 2:
         k = max(2, int(round(samples ** (1.0 / len(idx)))))
-        axes = [np.linspace(a, b, k) for a, b in zip(lo, hi)]
+        axes = [np.linspace(a, b, k) for a, b in zip(lo, hi, strict=True)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(idx))
     else:
         from scipy.stats import qmc
@@ -157,32 +157,36 @@ def _suspects(model: Model) -> str:
     prm = model.params
     try:
         base = type(prm)()
-        names = [f.name for f in dataclasses.fields(prm) if f.name not in _STRUCTURAL
-                 and getattr(prm, f.name) != getattr(base, f.name)]
+        names = [
+            f.name
+            for f in dataclasses.fields(prm)
+            if f.name not in _STRUCTURAL and getattr(prm, f.name) != getattr(base, f.name)
+        ]
     except (TypeError, ValueError, ConfigError):  # pragma: no cover - no defaults
         names = []
     return ", ".join(names) or "parameters"
 
 
 def _fail(model: Model, problem: str, q: np.ndarray) -> ConfigError:
-    return ConfigError(_suspects(model), f"{problem} at q = "
-                       f"[{', '.join(f'{x + 0.0:.4g}' for x in q)}] with these values",
-                       "values for which M(q) is finite and positive definite; "
-                       "see docs/model.md, Parameter ranges")
+    return ConfigError(
+        _suspects(model),
+        f"{problem} at q = [{', '.join(f'{x + 0.0:.4g}' for x in q)}] with these values",
+        "values for which M(q) is finite and positive definite; see docs/model.md, Parameter ranges",
+    )
 
 
 def _checked_chunks(model: Model, Q: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
     """``(start, M, eigenvalues)`` per chunk of ``Q``, every ``M(q)`` checked.
 
-    Raises :class:`ConfigError` naming the suspect parameters when an ``M(q)`` is
+    Raises :class:`~uvms.errors.ConfigError` naming the suspect parameters when an ``M(q)`` is
     not finite or not numerically positive definite.
     """
     k = model.kernels.mass_matrix
     n = model.n
     out = np.empty((min(CHUNK, len(Q)), n, n))
     for start in range(0, len(Q), CHUNK):
-        block = Q[start:start + CHUNK]
-        Ms = out[:len(block)]
+        block = Q[start : start + CHUNK]
+        Ms = out[: len(block)]
         for i, q in enumerate(block):
             k(np.ascontiguousarray(q), model.p, Ms[i])
         bad = ~np.isfinite(Ms).all(axis=(1, 2))
@@ -195,8 +199,11 @@ def _checked_chunks(model: Model, Q: np.ndarray) -> Iterator[tuple[int, np.ndarr
         weak = ev[:, 0] <= RCOND * np.abs(ev[:, -1])
         if weak.any():
             i = int(np.argmax(weak))
-            raise _fail(model, f"M(q) is not positive definite (eigenvalues {ev[i, 0]:.3g} .. "
-                        f"{ev[i, -1]:.3g})", block[i])
+            raise _fail(
+                model,
+                f"M(q) is not positive definite (eigenvalues {ev[i, 0]:.3g} .. {ev[i, -1]:.3g})",
+                block[i],
+            )
         yield start, Ms, ev
 
 
@@ -208,7 +215,7 @@ def mass_matrix_bounds(model: Model, samples: int = 4096, seed: int = 0) -> Mass
     model : Model
         The model.
     samples : int
-        Number of configurations (see :func:`sample_configurations`).
+        Number of configurations (see ``sample_configurations``).
     seed : int
         Sampling seed.
 
@@ -225,8 +232,9 @@ def mass_matrix_bounds(model: Model, samples: int = 4096, seed: int = 0) -> Mass
             lo = (float(ev[i, 0]), start + i)
         if ev[j, -1] > hi[0]:
             hi = (float(ev[j, -1]), start + j)
-    return MassBounds(alpha=lo[0], beta=hi[0], q_alpha=Q[lo[1]].copy(), q_beta=Q[hi[1]].copy(),
-                      samples=len(Q))
+    return MassBounds(
+        alpha=lo[0], beta=hi[0], q_alpha=Q[lo[1]].copy(), q_beta=Q[hi[1]].copy(), samples=len(Q)
+    )
 
 
 def parse_mbar(model: Model, value: Any) -> np.ndarray:
@@ -255,8 +263,9 @@ def parse_mbar(model: Model, value: Any) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ConfigError("M_bar", "must be finite (found NaN or inf)", allowed)
     if np.abs(a).max() > MAX_MBAR:
-        raise ConfigError("M_bar", f"out of range, got {np.abs(a).max():g}",
-                          f"entries of magnitude <= {MAX_MBAR:g}")
+        raise ConfigError(
+            "M_bar", f"out of range, got {np.abs(a).max():g}", f"entries of magnitude <= {MAX_MBAR:g}"
+        )
     if a.ndim == 0 or a.size == 1:
         a = float(a.reshape(-1)[0]) * np.eye(n)
     elif a.shape == (n,):
@@ -298,7 +307,7 @@ def tdc_condition(model: Model, m_bar: Any, samples: int = 4096, seed: int = 0) 
     model : Model
         The model.
     m_bar : float, sequence or array
-        Nominal inertia ``M̄`` (see :func:`parse_mbar`).
+        Nominal inertia ``M̄`` (see ``parse_mbar``).
     samples : int
         Number of configurations.
     seed : int

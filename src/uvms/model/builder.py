@@ -24,17 +24,17 @@ from uvms.model.description import EULER_AXES, EULER_COORDS, UVMSDescription
 from uvms.model.symbolic import SymbolicModel, lagrange
 
 
-def _rx(a):
+def _rx(a: sp.Expr) -> sp.Matrix:
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
-def _ry(a):
+def _ry(a: sp.Expr) -> sp.Matrix:
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
-def _rz(a):
+def _rz(a: sp.Expr) -> sp.Matrix:
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
@@ -47,7 +47,7 @@ def _num(x: float) -> sp.Expr:
     return sp.Float(x)
 
 
-def _named(mat: sp.Matrix, name: str, defs: list) -> sp.Matrix:
+def _named(mat: sp.Matrix, name: str, defs: list[tuple[sp.Symbol, sp.Expr]]) -> sp.Matrix:
     """Replace the non-trivial entries of ``mat`` by named symbols.
 
     The values are appended to ``defs``; numbers and plain symbols are kept.
@@ -113,11 +113,10 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
     Rv = R1 * R2 * R3
     pdot = sp.Matrix([rate["x"], rate["y"], rate["z"]])
     (a1, c1), (a2, c2), (a3, c3) = order
-    w_b = ((R2 * R3).T * unit[a1] * rate[c1] + R3.T * unit[a2] * rate[c2]
-           + unit[a3] * rate[c3])
+    w_b = (R2 * R3).T * unit[a1] * rate[c1] + R3.T * unit[a2] * rate[c2] + unit[a3] * rate[c3]
     Sel = pdot.jacobian(qdv)  # 3 x n selector of the translational rates
 
-    def point_blocks(r_b: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    def point_blocks(r_b: sp.Matrix) -> sp.Matrix:
         """World translational part and body-frame rest of a point's velocity Jacobian.
 
         ``v_world = Sel q̇ + Rv Jo q̇`` with ``Jo`` the body-frame Jacobian of
@@ -127,7 +126,7 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
         vo = w_b.cross(r_b) + rdot
         return vo.jacobian(qdv)
 
-    def add_point_mass(M, mass, Jo):
+    def add_point_mass(M: sp.Matrix, mass: sp.Expr, Jo: sp.Matrix) -> sp.Matrix:
         RJ = Rv * Jo
         # |Sel q̇ + Rv Jo q̇|² = q̇ᵀ (SelᵀSel + Selᵀ Rv Jo + (Rv Jo)ᵀ Sel + Joᵀ Jo) q̇
         return M + mass * (Sel.T * Sel + Sel.T * RJ + RJ.T * Sel + Jo.T * Jo)
@@ -155,11 +154,11 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
 
     # --- manipulator, in the body frame --------------------------------
     r, p_, y_ = (_num(a) for a in desc.mount.rpy)
-    R = _rz(y_) * _ry(p_) * _rx(r)          # base frame in body frame
+    R = _rz(y_) * _ry(p_) * _rx(r)  # base frame in body frame
     o = sp.Matrix([_num(c) for c in desc.mount.direction]) * P["l_v"]
-    w_rel = sp.zeros(3, 1)                  # link angular velocity relative to body
-    defs: list = []
-    Jt_b = _named(Rv.T * Sel, "Jt", defs)   # body-frame velocity per translational rate
+    w_rel = sp.zeros(3, 1)  # link angular velocity relative to body
+    defs: list[tuple[sp.Symbol, sp.Expr]] = []
+    Jt_b = _named(Rv.T * Sel, "Jt", defs)  # body-frame velocity per translational rate
     D = sp.zeros(n, 1)
     gx, gw = np.polynomial.legendre.leggauss(desc.gauss_points)
     last_joint = None
@@ -169,10 +168,7 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
         dia, cd = P[f"dia_{nm}"], P[f"cd_{nm}"]
         a_s = sp.Integer(0) if link.a == 0.0 else a_k
         d_s = sp.Integer(0) if link.d == 0.0 else d_k
-        if a_s != 0 and d_s != 0:
-            L = sp.sqrt(a_s**2 + d_s**2)
-        else:
-            L = a_s if a_s != 0 else sp.Abs(d_s)
+        L = sp.sqrt(a_s**2 + d_s**2) if a_s != 0 and d_s != 0 else a_s if a_s != 0 else sp.Abs(d_s)
         theta = val[link.joint] + _num(link.theta0)
         z_prev = R[:, 2]
         Rth = _rz(theta)
@@ -199,14 +195,13 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
         J0 = _named(Jt_b + point_blocks(o), f"J0{nm}", defs)
         J1 = _named(Jt_b + point_blocks(o + seg), f"J1{nm}", defs)
         ev = _named(e, f"e{nm}", defs)
-        for js, (xk, wk) in enumerate(zip(gx, gw)):
+        for js, (xk, wk) in enumerate(zip(gx, gw, strict=True)):
             s = sp.Float((xk + 1.0) / 2.0)
             Js = J0 + s * (J1 - J0)
             v = _named(Js * qdv, f"v{nm}{js}", defs)
             vpar = _named(sp.Matrix([(ev.T * v)[0, 0]]), f"vpar{nm}{js}", defs)[0]
             vperp = _named(v - vpar * ev, f"vn{nm}{js}", defs)
-            speed = _named(sp.Matrix([sp.sqrt((vperp.T * vperp)[0, 0])]),
-                           f"sp{nm}{js}", defs)[0]
+            speed = _named(sp.Matrix([sp.sqrt((vperp.T * vperp)[0, 0])]), f"sp{nm}{js}", defs)[0]
             k_strip = half * rho * cd * dia * L * sp.Float(wk / 2.0)
             D += k_strip * speed * (Js.T * vperp)
         o, R = o + seg, R * Rth * _rx(_num(link.alpha))
@@ -238,5 +233,15 @@ def derive(desc: UVMSDescription, simplify: bool = False) -> SymbolicModel:
             elif cname == last_joint:
                 h[i] = sp.diff(u, q[i])
     params = tuple(P[k] for k in desc.runtime_names())
-    return lagrange(T, u, D, q, qd, params, M=M, h=h, defs=defs,
-                    extra={"energy": desc.energy, "restoring": desc.restoring})
+    return lagrange(
+        T,
+        u,
+        D,
+        q,
+        qd,
+        params,
+        M=M,
+        h=h,
+        defs=defs,
+        extra={"energy": desc.energy, "restoring": desc.restoring},
+    )

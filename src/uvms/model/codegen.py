@@ -1,4 +1,4 @@
-"""Turn a :class:`~uvms.model.symbolic.SymbolicModel` into Numba kernels.
+"""Turn a ``uvms.model.symbolic.SymbolicModel`` into Numba kernels.
 
 The generated module is plain Python source written into the uvms cache
 (``cache_dir("models")``, through :func:`uvms.cache.load_generated`).  Each kernel is a module-level
@@ -18,6 +18,7 @@ would be recompiled, and its cache would grow, at every start).
 from __future__ import annotations
 
 import hashlib
+from typing import Any
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
@@ -36,10 +37,11 @@ KERNEL_NAMES = (
     "potential_energy",
 )
 
-class _Printer(PythonCodePrinter):
+
+class _Printer(PythonCodePrinter):  # type: ignore[misc]  # sympy is untyped: the base is Any
     """Python printer tuned for Numba: small integer powers as products."""
 
-    def _print_Pow(self, expr, rational=False):  # noqa: D401 - sympy hook
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:  # noqa: D401 - sympy hook
         base, exp = expr.as_base_exp()
         if exp.is_Integer:
             k = int(exp)
@@ -52,39 +54,43 @@ class _Printer(PythonCodePrinter):
             return f"math.sqrt({self._print(base)})"
         if exp == -sp.Rational(1, 2):
             return f"1.0/math.sqrt({self._print(base)})"
-        return super()._print_Pow(expr, rational=rational)
+        text: str = super()._print_Pow(expr, rational=rational)
+        return text
 
-    def _print_Rational(self, expr):
+    def _print_Rational(self, expr: sp.Rational) -> str:
         return repr(float(expr))
 
-    def _print_Half(self, expr):
+    def _print_Half(self, expr: sp.Rational) -> str:
         return "0.5"
 
-    def _print_Integer(self, expr):
+    def _print_Integer(self, expr: sp.Integer) -> str:
         return f"{int(expr)}.0"
 
-    def _print_Abs(self, expr):
+    def _print_Abs(self, expr: sp.Abs) -> str:
         return f"abs({self._print(expr.args[0])})"
 
 
-def _rename(sym: SymbolicModel) -> tuple[dict, list[str], list[str], list[str]]:
+def _rename(sym: SymbolicModel) -> tuple[dict[sp.Symbol, sp.Symbol], list[str], list[str], list[str]]:
     """Map model symbols to the local variable names used in the source."""
     n = len(sym.q)
     qn = [f"q{i}" for i in range(n)]
     vn = [f"qd{i}" for i in range(n)]
     pn = [f"p_{s.name}" for s in sym.params]
-    subs = {}
-    for s, name in zip(sym.q, qn):
+    subs: dict[sp.Symbol, sp.Symbol] = {}
+    for s, name in zip(sym.q, qn, strict=True):
         subs[s] = sp.Symbol(name, real=True)
-    for s, name in zip(sym.qd, vn):
+    for s, name in zip(sym.qd, vn, strict=True):
         subs[s] = sp.Symbol(name, real=True)
-    for s, name in zip(sym.params, pn):
+    for s, name in zip(sym.params, pn, strict=True):
         subs[s] = sp.Symbol(name, real=True)
     return subs, qn, vn, pn
 
 
 def _body(
-    exprs: list[sp.Expr], targets: list[str], unpack: list[str], printer: _Printer,
+    exprs: list[sp.Expr],
+    targets: list[str],
+    unpack: list[str],
+    printer: _Printer,
     prefix: str = "t",
 ) -> list[str]:
     """Lines computing ``exprs`` (with CSE) and assigning them to ``targets``."""
@@ -95,13 +101,17 @@ def _body(
         used |= {s.name for s in e.free_symbols}
     lines = [u for u in unpack if u.split(" = ")[0] in used]
     lines += [f"{s} = {printer.doprint(e)}" for s, e in repl]
-    lines += [f"{t} = {printer.doprint(e)}" for t, e in zip(targets, reduced)]
+    lines += [f"{t} = {printer.doprint(e)}" for t, e in zip(targets, reduced, strict=True)]
     return lines
 
 
 def _staged(
-    exprs: list[sp.Expr], targets: list[str], unpack: list[str], printer: _Printer,
-    defs: dict, level: dict,
+    exprs: list[sp.Expr],
+    targets: list[str],
+    unpack: list[str],
+    printer: _Printer,
+    defs: dict[sp.Symbol, sp.Expr],
+    level: dict[sp.Symbol, int],
 ) -> list[str]:
     """Like :func:`_body`, first computing the intermediate symbols ``exprs`` need.
 
@@ -109,7 +119,7 @@ def _staged(
     depth in the dependency graph; each depth is one CSE stage, so a temporary
     never refers to an intermediate that is assigned later.
     """
-    need: set = set()
+    need: set[sp.Symbol] = set()
     stack = [s for e in exprs for s in e.free_symbols if s in defs]
     while stack:
         s = stack.pop()
@@ -121,13 +131,16 @@ def _staged(
     unpacked: set[str] = set()
     for depth in sorted({level[s] for s in need}):
         group = sorted((s for s in need if level[s] == depth), key=lambda s: s.name)
-        stage = _body([defs[s] for s in group], [s.name for s in group],
-                      [u for u in unpack if u.split(" = ")[0] not in unpacked],
-                      printer, prefix=f"s{depth}_")
+        stage = _body(
+            [defs[s] for s in group],
+            [s.name for s in group],
+            [u for u in unpack if u.split(" = ")[0] not in unpacked],
+            printer,
+            prefix=f"s{depth}_",
+        )
         unpacked |= {ln.split(" = ")[0] for ln in stage}
         lines += stage
-    lines += _body(exprs, targets, [u for u in unpack if u.split(" = ")[0] not in unpacked],
-                   printer)
+    lines += _body(exprs, targets, [u for u in unpack if u.split(" = ")[0] not in unpacked], printer)
     return lines
 
 
@@ -161,7 +174,7 @@ def _cholesky_solve_lines(Mz: list[list[bool]], n: int) -> list[str]:
     return lines
 
 
-def generate_source(sym: SymbolicModel, key: str, structure: dict | None = None) -> str:
+def generate_source(sym: SymbolicModel, key: str, structure: dict[str, Any] | None = None) -> str:
     """Return the source of the kernel module of a symbolic model.
 
     Parameters
@@ -188,22 +201,22 @@ def generate_source(sym: SymbolicModel, key: str, structure: dict | None = None)
 
     for dsym, _ in sym.defs:
         subs[dsym] = sp.Symbol("w_" + dsym.name, real=True)
-    defs: dict = {}
-    level: dict = {}
+    defs: dict[sp.Symbol, sp.Expr] = {}
+    level: dict[sp.Symbol, int] = {}
     for dsym, dexpr in sym.defs:
         key_ = subs[dsym]
         e = sp.sympify(dexpr).xreplace(subs)
         defs[key_] = e
         level[key_] = 1 + max((level[s] for s in e.free_symbols if s in level), default=-1)
 
-    def x(e):
+    def x(e: sp.Expr) -> sp.Expr:
         return sp.sympify(e).xreplace(subs)
 
     M = sym.M.xreplace(subs)
     tri = [(i, j) for i in range(n) for j in range(i + 1)]
     out: list[str] = []
 
-    def fn(name, args, lines, doc):
+    def fn(name: str, args: str, lines: list[str], doc: str) -> None:
         out.append("")
         out.append("")
         out.append("@numba.njit(cache=True, error_model='numpy')")
@@ -226,15 +239,17 @@ def generate_source(sym: SymbolicModel, key: str, structure: dict | None = None)
         ("coriolis", sym.C, "C(q, qd) of Eq. 8 into out (n,)."),
         ("drag", sym.D, "D(q, qd) into out (n,)."),
     ):
-        lines = _staged([x(e) for e in vec], [f"out[{i}]" for i in range(n)], uq + uv + up, pr,
-                        defs, level)
+        lines = _staged([x(e) for e in vec], [f"out[{i}]" for i in range(n)], uq + uv + up, pr, defs, level)
         fn(name, "q, qd, p, out", lines, doc)
 
     Cm = sym.C_matrix.xreplace(subs)
     lines = _staged(
         [Cm[i, j] for i in range(n) for j in range(n)],
         [f"out[{i}, {j}]" for i in range(n) for j in range(n)],
-        uq + uv + up, pr, defs, level,
+        uq + uv + up,
+        pr,
+        defs,
+        level,
     )
     fn("coriolis_matrix", "q, qd, p, out", lines, "Christoffel C(q, qd) into out (n, n).")
 
@@ -248,21 +263,31 @@ def generate_source(sym: SymbolicModel, key: str, structure: dict | None = None)
     lines = _staged(
         [M[i, j] for i, j in nz] + rhs,
         [f"m_{i}_{j}" for i, j in nz] + [f"n_{i}" for i in range(n)],
-        uq + uv + up, pr, defs, level,
+        uq + uv + up,
+        pr,
+        defs,
+        level,
     )
     lines += [f"b_{i} = tau[{i}] - n_{i}" for i in range(n)]
     lines += _cholesky_solve_lines(Mz, n)
     lines += [f"out[{i}] = x_{i}" for i in range(n)]
-    fn("forward_dynamics", "q, qd, tau, p, out", lines,
-       "qdd solving M(q) qdd = tau - C - D - h, into out (n,).")
+    fn(
+        "forward_dynamics",
+        "q, qd, tau, p, out",
+        lines,
+        "qdd solving M(q) qdd = tau - C - D - h, into out (n,).",
+    )
 
     lines = _body([x(sym.T)], ["T"], uq + uv + up, pr) + ["return T"]
     fn("kinetic_energy", "q, qd, p", lines, "Kinetic energy T(q, qd) [J].")
     lines = _body([x(sym.u)], ["U"], uq + up, pr) + ["return U"]
     fn("potential_energy", "q, p", lines, "Potential energy u(q) [J].")
 
-    meta = {"names": [s.name for s in sym.q], "param_names": [s.name for s in sym.params],
-            "structure": structure}
+    meta = {
+        "names": [s.name for s in sym.q],
+        "param_names": [s.name for s in sym.params],
+        "structure": structure,
+    }
     head = [
         '"""Generated by uvms.model.codegen; do not edit.',
         "",

@@ -43,18 +43,18 @@ EULER_COORDS = {"zyx": ("yaw", "pitch", "roll"), "zxy": ("yaw", "roll", "pitch")
 #: Physical ranges of the model parameters (docs/model.md, "Parameter ranges").  Upper
 #: bounds keep every entry of M, C, D, h far from overflow; below them a parameter set
 #: can still make M(q) numerically singular, which the analysis reports.
-MAX_MASS = 1e7          # kg: masses, translational added mass
-MAX_LENGTH = 1e3        # m: radii, DH lengths |a|, |d|, diameters
-MAX_INERTIA = 1e13      # kg m^2: inertias, rotational added mass
-MAX_VOLUME = 1e10       # m^3: displaced volume
-MAX_DRAG = 1e9          # quadratic/linear drag coefficients (d_t, d1, d2, F_i)
-MAX_CD = 100.0          # cross-flow drag coefficient c_d (dimensionless)
-MAX_RHO = 2e4           # kg/m^3: water density (0 = in vacuo)
-MAX_G = 100.0           # m/s^2: gravity
+MAX_MASS = 1e7  # kg: masses, translational added mass
+MAX_LENGTH = 1e3  # m: radii, DH lengths |a|, |d|, diameters
+MAX_INERTIA = 1e13  # kg m^2: inertias, rotational added mass
+MAX_VOLUME = 1e10  # m^3: displaced volume
+MAX_DRAG = 1e9  # quadratic/linear drag coefficients (d_t, d1, d2, F_i)
+MAX_CD = 100.0  # cross-flow drag coefficient c_d (dimensionless)
+MAX_RHO = 2e4  # kg/m^3: water density (0 = in vacuo)
+MAX_G = 100.0  # m/s^2: gravity
 #: Gauss–Legendre points per link for the strip drag.
 GAUSS_POINTS = Range(kind="int", low=1, high=20, why="quadrature points per link")
 #: Smallest singular value of the arm's rotation constraints (dimensionless, see
-#: :func:`spinning_joints`) below which a rod counts as lying along its joint axis.
+#: ``spinning_joints``) below which a rod counts as lying along its joint axis.
 AXIS_TOL = 1e-6
 
 
@@ -82,8 +82,7 @@ def physical(high: float, unit: str = "", *, positive: bool = True) -> Range:
     return Range(low=0.0, low_open=positive, high=high, unit=unit)
 
 
-def check_physical(field: str, value: object, high: float, unit: str = "", *,
-                   positive: bool = True) -> float:
+def check_physical(field: str, value: object, high: float, unit: str = "", *, positive: bool = True) -> float:
     """Check ``0 < value <= high`` (or ``0 <= value <= high``) and return it as a float.
 
     The message gives the whole range, e.g. ``m_l: out of range, got 1e+308 (allowed:
@@ -129,8 +128,9 @@ def check_fields(obj: Any, ranges: Mapping[str, Range | tuple[Range, ...]]) -> N
             _set(obj, name, rng.check(name, value))
 
 
-def check_physical_vector(field: str, value: object, highs: tuple[float, ...],
-                          units: tuple[str, ...]) -> tuple[float, ...]:
+def check_physical_vector(
+    field: str, value: object, highs: tuple[float, ...], units: tuple[str, ...]
+) -> tuple[float, ...]:
     """Check a vector of non-negative values, entry ``i`` in ``[0, highs[i]]``.
 
     Parameters
@@ -149,8 +149,10 @@ def check_physical_vector(field: str, value: object, highs: tuple[float, ...],
     tuple of float
     """
     v = check_vector(field, value, len(highs), nonnegative=True)
-    return tuple(check_physical(f"{field}[{i}]", x, hi, u, positive=False)
-                 for i, (x, hi, u) in enumerate(zip(v, highs, units)))
+    return tuple(
+        check_physical(f"{field}[{i}]", x, hi, u, positive=False)
+        for i, (x, hi, u) in enumerate(zip(v, highs, units, strict=True))
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -194,18 +196,36 @@ class Vehicle:
         _set(self, "radius", check_physical("vehicle.radius", self.radius, MAX_LENGTH, "m"))
         if self.inertia is not None:
             v = check_vector("vehicle.inertia", self.inertia, 3)
-            _set(self, "inertia", tuple(check_physical(f"vehicle.inertia[{i}]", x, MAX_INERTIA,
-                                                       "kg m^2") for i, x in enumerate(v)))
+            _set(
+                self,
+                "inertia",
+                tuple(
+                    check_physical(f"vehicle.inertia[{i}]", x, MAX_INERTIA, "kg m^2") for i, x in enumerate(v)
+                ),
+            )
         if self.volume is not None:
-            _set(self, "volume", check_physical("vehicle.volume", self.volume, MAX_VOLUME,
-                                                "m^3", positive=False))
+            _set(
+                self,
+                "volume",
+                check_physical("vehicle.volume", self.volume, MAX_VOLUME, "m^3", positive=False),
+            )
         if self.added_mass is not None:
-            _set(self, "added_mass", check_physical_vector(
-                "vehicle.added_mass", self.added_mass, (MAX_MASS,) * 3 + (MAX_INERTIA,) * 3,
-                ("kg",) * 3 + ("kg m^2",) * 3))
+            _set(
+                self,
+                "added_mass",
+                check_physical_vector(
+                    "vehicle.added_mass",
+                    self.added_mass,
+                    (MAX_MASS,) * 3 + (MAX_INERTIA,) * 3,
+                    ("kg",) * 3 + ("kg m^2",) * 3,
+                ),
+            )
         for name, unit in (("d_t", "kg/m"), ("d1", "kg m^2"), ("d2", "kg m^2/s")):
-            _set(self, name, check_physical(f"vehicle.{name}", getattr(self, name), MAX_DRAG,
-                                            unit, positive=False))
+            _set(
+                self,
+                name,
+                check_physical(f"vehicle.{name}", getattr(self, name), MAX_DRAG, unit, positive=False),
+            )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -253,23 +273,20 @@ class DHLink:
         for fld in ("name", "joint"):
             v = getattr(self, fld)
             if not isinstance(v, str) or not v.isidentifier():
-                raise ConfigError(f"link.{fld}", f"must be an identifier, got {v!r}",
-                                  "letters, digits, _")
+                raise ConfigError(f"link.{fld}", f"must be an identifier, got {v!r}", "letters, digits, _")
         f = f"link[{self.name}]"
         _set(self, "a", check_physical(f"{f}.a", self.a, MAX_LENGTH, "m", positive=False))
         _set(self, "alpha", check_real(f"{f}.alpha", self.alpha))
         d = check_real(f"{f}.d", self.d)
         if abs(d) > MAX_LENGTH:
-            raise ConfigError(f"{f}.d", f"out of range, got {d:g}",
-                              f"[-{MAX_LENGTH:g}, {MAX_LENGTH:g}] m")
+            raise ConfigError(f"{f}.d", f"out of range, got {d:g}", f"[-{MAX_LENGTH:g}, {MAX_LENGTH:g}] m")
         _set(self, "d", d)
         _set(self, "theta0", check_real(f"{f}.theta0", self.theta0))
         _set(self, "mass", check_physical(f"{f}.mass", self.mass, MAX_MASS, "kg"))
         _set(self, "diameter", check_physical(f"{f}.diameter", self.diameter, MAX_LENGTH, "m"))
         _set(self, "c_d", check_physical(f"{f}.c_d", self.c_d, MAX_CD, positive=False))
         if math.hypot(self.a, self.d) <= 0.0:
-            raise ConfigError(f"{f}.a", "link length sqrt(a^2 + d^2) must be > 0",
-                              "a > 0 or d != 0")
+            raise ConfigError(f"{f}.a", "link length sqrt(a^2 + d^2) must be > 0", "a > 0 or d != 0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -294,8 +311,7 @@ class Mount:
         d = check_vector("mount.direction", self.direction, 3)
         norm = math.sqrt(sum(x * x for x in d))
         if abs(norm - 1.0) > 1e-9:
-            raise ConfigError("mount.direction", f"must be a unit vector, norm {norm:g}",
-                              "norm 1")
+            raise ConfigError("mount.direction", f"must be a unit vector, norm {norm:g}", "norm 1")
         _set(self, "direction", d)
         _set(self, "rpy", check_vector("mount.rpy", self.rpy, 3))
 
@@ -342,7 +358,7 @@ class UVMSDescription:
         the exact energy, an active joint that turns a rod lying along its own
         axis (``a = 0``) without moving any mass, e.g. such a rod as the last link
         (``links[i]: a rod along its own joint axis has no inertia about it ...``;
-        see :func:`spinning_joints`), or a vehicle without inertia (``rho = 0``
+        see ``spinning_joints``), or a vehicle without inertia (``rho = 0``
         and Eq. 3) about an active rotation.
     """
 
@@ -375,20 +391,23 @@ class UVMSDescription:
         joints = [k.joint for k in links]
         all_coords = VEHICLE_COORDINATES + tuple(joints)
         if len(set(all_coords)) != len(all_coords):
-            raise ConfigError("links", "joint names must be unique and differ from "
-                              f"{', '.join(VEHICLE_COORDINATES)}, got {joints}")
+            raise ConfigError(
+                "links",
+                f"joint names must be unique and differ from {', '.join(VEHICLE_COORDINATES)}, got {joints}",
+            )
         if self.active is not None:
             if isinstance(self.active, (str, bytes)) or not hasattr(self.active, "__iter__"):
-                raise ConfigError("active", f"must be a list of coordinate names, got "
-                                  f"{self.active!r}", ", ".join(all_coords))
+                raise ConfigError(
+                    "active",
+                    f"must be a list of coordinate names, got {self.active!r}",
+                    ", ".join(all_coords),
+                )
             act = tuple(self.active)
             if not act:
-                raise ConfigError("active", "must name at least one coordinate",
-                                  ", ".join(all_coords))
+                raise ConfigError("active", "must name at least one coordinate", ", ".join(all_coords))
             for a in act:
                 if a not in all_coords:
-                    raise ConfigError("active", f"unknown coordinate {a!r}",
-                                      ", ".join(all_coords))
+                    raise ConfigError("active", f"unknown coordinate {a!r}", ", ".join(all_coords))
             if len(set(act)) != len(act):
                 raise ConfigError("active", f"duplicate coordinates in {act}")
             _set(self, "active", act)
@@ -402,23 +421,28 @@ class UVMSDescription:
         if self.vehicle.inertia is None and self.rho == 0.0 and rotations:
             # Eq. 3 models the sphere with the density of the water: no water, no
             # inertia about the active rotations (a vehicle with zero inertia).
-            raise ConfigError("vehicle.inertia", "is zero by Eq. 3 when rho = 0 and "
-                              f"{', '.join(rotations)} active; give it",
-                              f"(0, {MAX_INERTIA:g}] kg m^2 each")
+            raise ConfigError(
+                "vehicle.inertia",
+                f"is zero by Eq. 3 when rho = 0 and {', '.join(rotations)} active; give it",
+                f"(0, {MAX_INERTIA:g}] kg m^2 each",
+            )
         spin = spinning_joints(self)
         if spin is not None:
-            i, joints = spin
+            i, spun = spin
             link = self.links[i]
-            if len(joints) == 1:
-                problem = (f"a rod along its own joint axis has no inertia about it (link "
-                           f"{link.name!r}, joint {joints[0]}): M(q) would be singular")
-                allowed = f"a > 0, {joints[0]} not in active, or energy='literal'"
+            if len(spun) == 1:
+                problem = (
+                    f"a rod along its own joint axis has no inertia about it (link "
+                    f"{link.name!r}, joint {spun[0]}): M(q) would be singular"
+                )
+                allowed = f"a > 0, {spun[0]} not in active, or energy='literal'"
             else:
-                problem = (f"a rod along its own joint axis has no inertia about it, and joints "
-                           f"{', '.join(joints)} together turn it without moving any other mass "
-                           f"(link {link.name!r}): M(q) would be singular")
-                allowed = (f"a > 0, one of {', '.join(joints)} not in active, or "
-                           "energy='literal'")
+                problem = (
+                    f"a rod along its own joint axis has no inertia about it, and joints "
+                    f"{', '.join(spun)} together turn it without moving any other mass "
+                    f"(link {link.name!r}): M(q) would be singular"
+                )
+                allowed = f"a > 0, one of {', '.join(spun)} not in active, or energy='literal'"
             raise ConfigError(f"links[{i}]", problem, allowed)
 
     # -- names ------------------------------------------------------------
@@ -443,8 +467,7 @@ class UVMSDescription:
         names += [f"A{i}" for i in range(1, 7)]
         names += ["d_t", "d1", "d2", "rho", "g"]
         for k in self.links:
-            names += [f"m_{k.name}", f"a_{k.name}", f"d_{k.name}",
-                      f"dia_{k.name}", f"cd_{k.name}"]
+            names += [f"m_{k.name}", f"a_{k.name}", f"d_{k.name}", f"dia_{k.name}", f"cd_{k.name}"]
         return tuple(names)
 
     def runtime_values(self) -> dict[str, float]:
@@ -459,13 +482,30 @@ class UVMSDescription:
         inertia = v.inertia or (8.0 / 15.0 * math.pi * self.rho * r**5,) * 3
         added = v.added_mass or (2.0 / 3.0 * math.pi * self.rho * r**3,) * 3 + (0.0,) * 3
         vol = v.volume if v.volume is not None else 4.0 / 3.0 * math.pi * r**3
-        out = {"m_v": v.mass, "l_v": r, "V_v": vol,
-               "I_x": inertia[0], "I_y": inertia[1], "I_z": inertia[2],
-               "d_t": v.d_t, "d1": v.d1, "d2": v.d2, "rho": self.rho, "g": self.g}
+        out = {
+            "m_v": v.mass,
+            "l_v": r,
+            "V_v": vol,
+            "I_x": inertia[0],
+            "I_y": inertia[1],
+            "I_z": inertia[2],
+            "d_t": v.d_t,
+            "d1": v.d1,
+            "d2": v.d2,
+            "rho": self.rho,
+            "g": self.g,
+        }
         out.update({f"A{i + 1}": a for i, a in enumerate(added)})
         for k in self.links:
-            out.update({f"m_{k.name}": k.mass, f"a_{k.name}": k.a, f"d_{k.name}": k.d,
-                        f"dia_{k.name}": k.diameter, f"cd_{k.name}": k.c_d})
+            out.update(
+                {
+                    f"m_{k.name}": k.mass,
+                    f"a_{k.name}": k.a,
+                    f"d_{k.name}": k.d,
+                    f"dia_{k.name}": k.diameter,
+                    f"cd_{k.name}": k.c_d,
+                }
+            )
         return out
 
     def structure(self) -> dict[str, Any]:
@@ -479,8 +519,9 @@ class UVMSDescription:
         return {
             "model": "uvms-description",
             "coordinates": list(self.coordinates),
-            "links": [[k.name, k.joint, repr(k.alpha), repr(k.theta0),
-                       k.a == 0.0, k.d == 0.0] for k in self.links],
+            "links": [
+                [k.name, k.joint, repr(k.alpha), repr(k.theta0), k.a == 0.0, k.d == 0.0] for k in self.links
+            ],
             "mount": [list(map(repr, self.mount.direction)), list(map(repr, self.mount.rpy))],
             "energy": self.energy,
             "restoring": self.restoring,
@@ -507,9 +548,8 @@ class UVMSDescription:
         own = {f.name for f in dataclasses.fields(self)}
         direct = {k: v for k, v in changes.items() if k in own}
         veh: dict[str, Any] = {}
-        links = {k.name: {} for k in self.links}
-        vmap = {"m_v": "mass", "l_v": "radius", "V_v": "volume", "d_t": "d_t",
-                "d1": "d1", "d2": "d2"}
+        links: dict[str, dict[str, Any]] = {k.name: {} for k in self.links}
+        vmap = {"m_v": "mass", "l_v": "radius", "V_v": "volume", "d_t": "d_t", "d1": "d1", "d2": "d2"}
         lmap = {"m": "mass", "a": "a", "d": "d", "dia": "diameter", "cd": "c_d"}
         inertia = list(self.runtime_values()[n] for n in ("I_x", "I_y", "I_z"))
         added = list(self.runtime_values()[f"A{i}"] for i in range(1, 7))
@@ -530,17 +570,18 @@ class UVMSDescription:
                 if pre in lmap and lname in links:
                     links[lname][lmap[pre]] = value
                 else:
-                    raise ConfigError(key, "unknown parameter",
-                                      ", ".join(sorted(own | set(self.runtime_names()))))
+                    raise ConfigError(
+                        key, "unknown parameter", ", ".join(sorted(own | set(self.runtime_names())))
+                    )
         if touched_i:
             veh["inertia"] = tuple(inertia)
         if touched_a:
             veh["added_mass"] = tuple(added)
         new_vehicle = dataclasses.replace(self.vehicle, **veh) if veh else self.vehicle
-        new_links = tuple(dataclasses.replace(k, **links[k.name]) if links[k.name] else k
-                          for k in self.links)
-        new = dataclasses.replace(self, vehicle=direct.pop("vehicle", new_vehicle),
-                                  links=direct.pop("links", new_links), **direct)
+        new_links = tuple(dataclasses.replace(k, **links[k.name]) if links[k.name] else k for k in self.links)
+        new = dataclasses.replace(
+            self, vehicle=direct.pop("vehicle", new_vehicle), links=direct.pop("links", new_links), **direct
+        )
         return new
 
 

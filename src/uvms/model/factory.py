@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uvms.errors import ConfigError
 from uvms.model.description import VEHICLE_COORDINATES, UVMSDescription
 from uvms.model.model import Model, get_structure
+
+if TYPE_CHECKING:
+    from uvms.model.symbolic import SymbolicModel
 
 #: Modules whose code the derivation of a description runs (beyond
 #: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
 BUILDER_DEPS = ("uvms.model.builder", "uvms.model.description")
 
 
-def build_model(desc: UVMSDescription, params=None) -> Model:
+def build_model(desc: UVMSDescription, params: Any = None) -> Model:
     """Derive (or load from the cache) and compile the model of a UVMS.
 
     Parameters
@@ -34,7 +37,7 @@ def build_model(desc: UVMSDescription, params=None) -> Model:
         raise ConfigError("description", f"must be a UVMSDescription, got {type(desc).__name__}")
     angular = tuple(c not in VEHICLE_COORDINATES[:3] for c in desc.coordinates)
 
-    def _derive():
+    def _derive() -> SymbolicModel:
         from uvms.model.builder import derive  # SymPy only when deriving
 
         return derive(desc)

@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -24,6 +24,11 @@ from uvms.cache import cache_dir, cache_key, load_data, load_generated
 from uvms.errors import ConfigError
 from uvms.fileio import write_bytes_atomic
 from uvms.validation import check_state
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from uvms.model.symbolic import SymbolicModel
 
 
 class ModelKernels(NamedTuple):
@@ -54,14 +59,14 @@ class ModelKernels(NamedTuple):
         ``coriolis_matrix · q̇ = coriolis``.
     """
 
-    mass_matrix: Callable
-    coriolis: Callable
-    drag: Callable
-    restoring: Callable
-    forward_dynamics: Callable
-    kinetic_energy: Callable
-    potential_energy: Callable
-    coriolis_matrix: Callable
+    mass_matrix: Callable[..., None]
+    coriolis: Callable[..., None]
+    drag: Callable[..., None]
+    restoring: Callable[..., None]
+    forward_dynamics: Callable[..., None]
+    kinetic_energy: Callable[..., float]
+    potential_energy: Callable[..., float]
+    coriolis_matrix: Callable[..., None]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,11 +100,11 @@ class CompiledStructure:
     kernels: ModelKernels
     derived_in: float
     from_cache: bool
-    spec: dict = dataclasses.field(default_factory=dict)
+    spec: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 _STRUCTURES: dict[str, CompiledStructure] = {}
-_DERIVERS: dict[str, Callable[[], Any]] = {}
+_DERIVERS: dict[str, Callable[[], SymbolicModel]] = {}
 
 #: Source files every derivation runs (the Lagrange equations and the code
 #: generator); a builder adds its own (see :func:`get_structure`).
@@ -108,7 +113,8 @@ DERIVATION_DEPS = ("uvms.model.symbolic", "uvms.model.codegen")
 
 def _canonical(structure: dict[str, Any]) -> dict[str, Any]:
     """The structure as JSON reads it back (tuples become lists)."""
-    return json.loads(json.dumps(structure, sort_keys=True))
+    plain: dict[str, Any] = json.loads(json.dumps(structure, sort_keys=True))
+    return plain
 
 
 def structure_key(structure: dict[str, Any], deps: Sequence[str] = ()) -> str:
@@ -130,8 +136,7 @@ def structure_key(structure: dict[str, Any], deps: Sequence[str] = ()) -> str:
         A 20-character hexadecimal key (it also covers the uvms, Python,
         SymPy, Numba, llvmlite and NumPy versions).
     """
-    return cache_key("models", _canonical(structure),
-                     deps=tuple(dict.fromkeys((*DERIVATION_DEPS, *deps))))
+    return cache_key("models", _canonical(structure), deps=tuple(dict.fromkeys((*DERIVATION_DEPS, *deps))))
 
 
 def _pickle_path(key: str) -> Path:
@@ -140,17 +145,26 @@ def _pickle_path(key: str) -> Path:
 
 def _complete(structure: dict[str, Any]) -> Callable[[ModuleType], bool]:
     """Check that a generated module has every kernel and the metadata of ``structure``."""
+
     def check(mod: ModuleType) -> bool:
         meta = getattr(mod, "META", None)
-        return (isinstance(meta, dict) and meta.get("structure") == structure
-                and isinstance(meta.get("names"), list) and isinstance(meta.get("param_names"), list)
-                and all(callable(getattr(mod, k, None)) for k in ModelKernels._fields))
+        return (
+            isinstance(meta, dict)
+            and meta.get("structure") == structure
+            and isinstance(meta.get("names"), list)
+            and isinstance(meta.get("param_names"), list)
+            and all(callable(getattr(mod, k, None)) for k in ModelKernels._fields)
+        )
 
     return check
 
 
-def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
-                  angular: tuple[bool, ...], deps: Sequence[str] = ()) -> CompiledStructure:
+def get_structure(
+    structure: dict[str, Any],
+    derive: Callable[[], SymbolicModel],
+    angular: tuple[bool, ...],
+    deps: Sequence[str] = (),
+) -> CompiledStructure:
     """Load the kernels of a structure from the cache, deriving them if absent.
 
     Parameters
@@ -187,21 +201,24 @@ def get_structure(structure: dict[str, Any], derive: Callable[[], Any],
         derived.append(time.perf_counter() - t0)
         return text
 
-    mod = load_generated("models", source, key=key, name_prefix="uvms_model",
-                         check=_complete(canonical))
+    mod = load_generated("models", source, key=key, name_prefix="uvms_model", check=_complete(canonical))
     meta = mod.META
     st = CompiledStructure(
-        key=key, names=tuple(meta["names"]), param_names=tuple(meta["param_names"]),
+        key=key,
+        names=tuple(meta["names"]),
+        param_names=tuple(meta["param_names"]),
         angular=tuple(angular),
         kernels=ModelKernels(**{name: getattr(mod, name) for name in ModelKernels._fields}),
-        derived_in=derived[-1] if derived else 0.0, from_cache=not derived, spec=canonical,
+        derived_in=derived[-1] if derived else 0.0,
+        from_cache=not derived,
+        spec=canonical,
     )
     _STRUCTURES[key] = st
     return st
 
 
-def _load_symbolic(data: bytes) -> Any:
-    """Unpickle a :class:`~uvms.model.symbolic.SymbolicModel` (raises if it is anything else)."""
+def _load_symbolic(data: bytes) -> SymbolicModel:
+    """Unpickle a ``uvms.model.symbolic.SymbolicModel`` (raises if it is anything else)."""
     from uvms.model.symbolic import SymbolicModel
 
     sym = pickle.loads(data)
@@ -229,8 +246,9 @@ class Model:
         structural field changes).
     """
 
-    def __init__(self, structure: CompiledStructure, params: Any,
-                 rebuild: Callable[[Any], Model] | None = None) -> None:
+    def __init__(
+        self, structure: CompiledStructure, params: Any, rebuild: Callable[[Any], Model] | None = None
+    ) -> None:
         self._st = structure
         self._rebuild = rebuild
         self.params = params
@@ -238,8 +256,7 @@ class Model:
         missing = [k for k in structure.param_names if k not in values]
         if missing:  # pragma: no cover - a builder bug, not a user error
             raise RuntimeError(f"parameters missing from runtime_values(): {missing}")
-        self.p = np.ascontiguousarray([values[k] for k in structure.param_names],
-                                      dtype=np.float64)
+        self.p = np.ascontiguousarray([values[k] for k in structure.param_names], dtype=np.float64)
         self.p.setflags(write=False)
 
     # -- metadata ---------------------------------------------------------
@@ -255,7 +272,7 @@ class Model:
 
     @property
     def param_names(self) -> tuple[str, ...]:
-        """Name of each entry of :attr:`p`."""
+        """Name of each entry of ``p``."""
         return self._st.param_names
 
     @property
@@ -279,7 +296,7 @@ class Model:
         return self._st
 
     def param_index(self, name: str) -> int:
-        """Index of a runtime parameter in :attr:`p`.
+        """Index of a runtime parameter in ``p``.
 
         Parameters
         ----------
@@ -293,13 +310,14 @@ class Model:
         try:
             return self._st.param_names.index(name)
         except ValueError:
-            raise ConfigError(name, "is not a runtime parameter of this model",
-                              ", ".join(self._st.param_names)) from None
+            raise ConfigError(
+                name, "is not a runtime parameter of this model", ", ".join(self._st.param_names)
+            ) from None
 
     def with_params(self, **changes: Any) -> Model:
         """Return a model with changed parameters, sharing the compiled kernels.
 
-        Runtime parameters only change :attr:`p`.  A change of structure (e.g.
+        Runtime parameters only change ``p``.  A change of structure (e.g.
         ``energy="literal"``, ``restoring="paper"``, or ``active=...`` on the
         8-DOF parameters) returns the model of the new structure, derived or
         loaded from the cache.
@@ -325,13 +343,14 @@ class Model:
             # A structural change (switch, active coordinates, a DH length to or
             # from zero) needs other kernels: the builder derives or loads them.
             if self._rebuild is None:  # pragma: no cover - a Model built by hand
-                raise ConfigError(", ".join(sorted(changes)), "changes the model structure, "
-                                  "which this model cannot rebuild")
+                raise ConfigError(
+                    ", ".join(sorted(changes)), "changes the model structure, which this model cannot rebuild"
+                )
             return self._rebuild(new)
         return Model(self._st, new, self._rebuild)
 
-    def symbolic(self):
-        """Return the symbolic derivation (:class:`~uvms.model.symbolic.SymbolicModel`).
+    def symbolic(self) -> SymbolicModel:
+        """Return the symbolic derivation (``uvms.model.symbolic.SymbolicModel``).
 
         Returns
         -------
@@ -342,24 +361,25 @@ class Model:
         """
         derive = _DERIVERS.get(self.key)
 
-        def make() -> Any:
+        def make() -> SymbolicModel:
             if derive is None:  # pragma: no cover - a structure built by hand
                 raise RuntimeError(f"no derivation registered for model {self.key}")
             return derive()
 
-        return load_data(_pickle_path(self.key), make, dump=pickle.dumps, load=_load_symbolic)
+        sym: SymbolicModel = load_data(_pickle_path(self.key), make, dump=pickle.dumps, load=_load_symbolic)
+        return sym
 
     def __repr__(self) -> str:
         return f"Model(n={self.n}, names={self.names}, key={self.key!r})"
 
     # -- numpy-facing evaluation -----------------------------------------
-    def _q(self, q):
+    def _q(self, q: ArrayLike) -> np.ndarray:
         return check_state("q", q, self.n)
 
-    def _qd(self, qd):
+    def _qd(self, qd: ArrayLike) -> np.ndarray:
         return check_state("qd", qd, self.n)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Mass matrix ``M(q)`` (Eq. 8), shape ``(n, n)``.
 
         Parameters
@@ -375,7 +395,7 @@ class Model:
         self.kernels.mass_matrix(self._q(q), self.p, out)
         return out
 
-    def coriolis(self, q, qd) -> np.ndarray:
+    def coriolis(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         """Coriolis/centrifugal vector ``C(q, q̇)`` of Eq. 8, shape ``(n,)``.
 
         Parameters
@@ -391,7 +411,7 @@ class Model:
         self.kernels.coriolis(self._q(q), self._qd(qd), self.p, out)
         return out
 
-    def coriolis_matrix(self, q, qd) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         """Coriolis matrix from Christoffel symbols, shape ``(n, n)``.
 
         Parameters
@@ -408,7 +428,7 @@ class Model:
         self.kernels.coriolis_matrix(self._q(q), self._qd(qd), self.p, out)
         return out
 
-    def drag(self, q, qd) -> np.ndarray:
+    def drag(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         """Generalized drag forces ``D(q, q̇)`` (Eq. 9–12), shape ``(n,)``.
 
         Parameters
@@ -424,7 +444,7 @@ class Model:
         self.kernels.drag(self._q(q), self._qd(qd), self.p, out)
         return out
 
-    def restoring(self, q) -> np.ndarray:
+    def restoring(self, q: ArrayLike) -> np.ndarray:
         """Restoring forces ``h(q)`` (Eq. 13–17), shape ``(n,)``.
 
         Parameters
@@ -440,7 +460,7 @@ class Model:
         self.kernels.restoring(self._q(q), self.p, out)
         return out
 
-    def forward_dynamics(self, q, qd, tau, t: float = 0.0) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, t: float = 0.0) -> np.ndarray:
         """Accelerations ``q̈`` solving ``M q̈ + C + D + h = τ`` (Eq. 18).
 
         Parameters
@@ -462,7 +482,7 @@ class Model:
         self.kernels.forward_dynamics(self._q(q), self._qd(qd), tau, self.p, out)
         return out
 
-    def kinetic_energy(self, q, qd) -> float:
+    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float:
         """Kinetic energy ``T(q, q̇)`` [J] (Eq. 1–5).
 
         Parameters
@@ -476,7 +496,7 @@ class Model:
         """
         return float(self.kernels.kinetic_energy(self._q(q), self._qd(qd), self.p))
 
-    def potential_energy(self, q) -> float:
+    def potential_energy(self, q: ArrayLike) -> float:
         """Potential energy ``u(q)`` of gravity and buoyancy [J] (Eq. 13).
 
         Parameters

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from uvms.errors import ConfigError
 from uvms.model.description import (
@@ -27,6 +27,9 @@ from uvms.model.description import (
 )
 from uvms.model.model import Model, get_structure
 from uvms.validation import Range, check_choice
+
+if TYPE_CHECKING:
+    from uvms.model.symbolic import SymbolicModel
 
 #: Modules whose code the 4-DOF derivation runs (beyond
 #: :data:`uvms.model.model.DERIVATION_DEPS`): their digests key the cache.
@@ -86,8 +89,10 @@ class Paper4DOFParams:
     #: Physical range of every numeric field (docs/model.md, "Parameter ranges"); the
     #: validator below and the key table (``uvms keys``) read it.
     RANGES: ClassVar[dict[str, Range | tuple[Range, ...]]] = {
-        "m_v": physical(MAX_MASS, "kg"), "m_l": physical(MAX_MASS, "kg"),
-        "l_v": physical(MAX_LENGTH, "m"), "l_l": physical(MAX_LENGTH, "m"),
+        "m_v": physical(MAX_MASS, "kg"),
+        "m_l": physical(MAX_MASS, "kg"),
+        "l_v": physical(MAX_LENGTH, "m"),
+        "l_l": physical(MAX_LENGTH, "m"),
         "dia": physical(MAX_LENGTH, "m"),
         "E": (physical(MAX_MASS, "kg", positive=False),) * 2
         + (physical(MAX_INERTIA, "kg m^2", positive=False),) * 2,
@@ -95,7 +100,8 @@ class Paper4DOFParams:
         + (physical(MAX_DRAG, "kg m^2", positive=False),) * 2,
         "rho": physical(MAX_RHO, "kg/m^3", positive=False),
         "g": physical(MAX_G, "m/s^2", positive=False),
-        "I_v": physical(MAX_INERTIA, "kg m^2")}
+        "I_v": physical(MAX_INERTIA, "kg m^2"),
+    }
 
     def __post_init__(self) -> None:
         check_choice("energy", self.energy, ENERGY_CHOICES)
@@ -104,8 +110,9 @@ class Paper4DOFParams:
         # (no structural singularity): the joint always carries m_l l_l²/4 + I_l (or E[3]).
         check_fields(self, self.RANGES)
         if self.I_v is None and self.rho == 0.0 and self.E[2] == 0.0:
-            raise ConfigError("I_v", "is zero by Eq. 3 when rho = 0; give I_v or E[2] > 0",
-                              f"(0, {MAX_INERTIA:g}] kg m^2")
+            raise ConfigError(
+                "I_v", "is zero by Eq. 3 when rho = 0; give I_v or E[2] > 0", f"(0, {MAX_INERTIA:g}] kg m^2"
+            )
 
     @property
     def vehicle_inertia(self) -> float:
@@ -121,8 +128,12 @@ class Paper4DOFParams:
         -------
         dict
         """
-        return {"model": "paper-4dof", "energy": self.energy, "restoring": self.restoring,
-                "params": list(PARAM_ORDER)}
+        return {
+            "model": "paper-4dof",
+            "energy": self.energy,
+            "restoring": self.restoring,
+            "params": list(PARAM_ORDER),
+        }
 
     def runtime_values(self) -> dict[str, float]:
         """Entries of the runtime parameter vector ``p`` by name.
@@ -132,19 +143,41 @@ class Paper4DOFParams:
         dict of str to float
         """
         out = {
-            "m_v": self.m_v, "m_l": self.m_l, "l_v": self.l_v, "l_l": self.l_l,
-            "dia": self.dia, "I_v": self.vehicle_inertia, "rho": self.rho, "g": self.g,
+            "m_v": self.m_v,
+            "m_l": self.m_l,
+            "l_v": self.l_v,
+            "l_l": self.l_l,
+            "dia": self.dia,
+            "I_v": self.vehicle_inertia,
+            "rho": self.rho,
+            "g": self.g,
         }
         out.update({f"E{i + 1}": v for i, v in enumerate(self.E)})
         out.update({f"F{i + 1}": v for i, v in enumerate(self.F)})
         return out
 
 
-PARAM_ORDER = ("m_v", "m_l", "l_v", "l_l", "dia", "I_v", "E1", "E2", "E3", "E4",
-               "F1", "F2", "F3", "F4", "rho", "g")
+PARAM_ORDER = (
+    "m_v",
+    "m_l",
+    "l_v",
+    "l_l",
+    "dia",
+    "I_v",
+    "E1",
+    "E2",
+    "E3",
+    "E4",
+    "F1",
+    "F2",
+    "F3",
+    "F4",
+    "rho",
+    "g",
+)
 
 
-def derive_paper_4dof(energy: str = "exact", restoring: str = "full"):
+def derive_paper_4dof(energy: str = "exact", restoring: str = "full") -> SymbolicModel:
     """Derive the 4-DOF model symbolically (READING.md §2).
 
     Parameters
@@ -176,14 +209,19 @@ def derive_paper_4dof(energy: str = "exact", restoring: str = "full"):
     # Link centre of mass in the world (pivot at body point (l_v, 0)).
     cx = x + l_v * sp.cos(th) + l_l / 2 * sp.cos(th + ph)
     cz = z + l_v * sp.sin(th) + l_l / 2 * sp.sin(th + ph)
-    cxd = sum(sp.diff(cx, a) * b for a, b in zip(q, qd))
-    czd = sum(sp.diff(cz, a) * b for a, b in zip(q, qd))
+    cxd = sum(sp.diff(cx, a) * b for a, b in zip(q, qd, strict=True))
+    czd = sum(sp.diff(cz, a) * b for a, b in zip(q, qd, strict=True))
     I_l = m_l * l_l**2 / 12  # uniform rod, READING.md §2
     half = sp.Rational(1, 2)
     link_rate = thd + phd if energy == "exact" else phd
-    T = (half * (m_v + E[0]) * xd**2 + half * (m_v + E[1]) * zd**2
-         + half * (I_v + E[2]) * thd**2 + half * E[3] * phd**2
-         + half * m_l * (cxd**2 + czd**2) + half * I_l * link_rate**2)
+    T = (
+        half * (m_v + E[0]) * xd**2
+        + half * (m_v + E[1]) * zd**2
+        + half * (I_v + E[2]) * thd**2
+        + half * E[3] * phd**2
+        + half * m_l * (cxd**2 + czd**2)
+        + half * I_l * link_rate**2
+    )
     V_v = sp.Rational(4, 3) * sp.pi * l_v**3
     V_l = sp.pi * (dia / 2) ** 2 * l_l
     u = (m_v - rho * V_v) * g * z + (m_l - rho * V_l) * g * cz
@@ -191,12 +229,25 @@ def derive_paper_4dof(energy: str = "exact", restoring: str = "full"):
     if restoring == "paper":
         h = sp.Matrix([0, (m_v - rho * V_v) * g, 0, sp.diff(u, ph)])
     D = sp.Matrix([F[i] * sp.Abs(v) * v for i, v in enumerate(qd)])
-    return lagrange(T, u, D, q, qd, tuple(P[k] for k in PARAM_ORDER), h=h,
-                    extra={"energy": energy, "restoring": restoring})
+    return lagrange(
+        T,
+        u,
+        D,
+        q,
+        qd,
+        tuple(P[k] for k in PARAM_ORDER),
+        h=h,
+        extra={"energy": energy, "restoring": restoring},
+    )
 
 
-def paper_4dof(*, energy: str | None = None, restoring: str | None = None,
-               params: Paper4DOFParams | None = None, **overrides: Any) -> Model:
+def paper_4dof(
+    *,
+    energy: str | None = None,
+    restoring: str | None = None,
+    params: Paper4DOFParams | None = None,
+    **overrides: Any,
+) -> Model:
     """The paper's 4-DOF case study with Table 3 values (READING.md §2).
 
     Parameters
@@ -233,6 +284,10 @@ def paper_4dof(*, energy: str | None = None, restoring: str | None = None,
 
 def _model(prm: Paper4DOFParams) -> Model:
     """The model of a parameter set (also ``Model.with_params`` on a structural change)."""
-    st = get_structure(prm.structure(), lambda: derive_paper_4dof(prm.energy, prm.restoring),
-                       angular=(False, False, True, True), deps=PAPER4_DEPS)
+    st = get_structure(
+        prm.structure(),
+        lambda: derive_paper_4dof(prm.energy, prm.restoring),
+        angular=(False, False, True, True),
+        deps=PAPER4_DEPS,
+    )
     return Model(st, prm, rebuild=_model)

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from uvms.errors import ConfigError
 from uvms.model.description import (
+    GAUSS_POINTS,
     MAX_CD,
     MAX_DRAG,
     MAX_G,
@@ -29,13 +30,12 @@ from uvms.model.description import (
     Mount,
     UVMSDescription,
     Vehicle,
-    GAUSS_POINTS,
     check_fields,
     physical,
 )
-from uvms.validation import Range
 from uvms.model.factory import build_model
 from uvms.model.model import Model
+from uvms.validation import Range
 
 PAPER_8DOF_NAMES = ("x", "y", "z", "yaw", "pitch", "roll", "q1", "q2")
 
@@ -105,28 +105,39 @@ class Paper8DOFParams:
 
     #: Physical range of every numeric field (docs/model.md, "Parameter ranges"); the
     #: validator below and the key table (``uvms keys``) read it.
-    RANGES: ClassVar[dict[str, Range | tuple[Range, ...]]] = {
-        "m_v": physical(MAX_MASS, "kg"), "l_v": physical(MAX_LENGTH, "m"),
-        "m_d": physical(MAX_MASS, "kg"), "d_v": physical(MAX_LENGTH, "m"),
-        "m_l": physical(MAX_MASS, "kg"), "l_l": physical(MAX_LENGTH, "m"),
-        "dia1": physical(MAX_LENGTH, "m"), "dia2": physical(MAX_LENGTH, "m"),
-        "c_d": physical(MAX_CD, positive=False), "d_t": physical(MAX_DRAG, "kg/m", positive=False),
+    RANGES: ClassVar[dict[str, Range]] = {
+        "m_v": physical(MAX_MASS, "kg"),
+        "l_v": physical(MAX_LENGTH, "m"),
+        "m_d": physical(MAX_MASS, "kg"),
+        "d_v": physical(MAX_LENGTH, "m"),
+        "m_l": physical(MAX_MASS, "kg"),
+        "l_l": physical(MAX_LENGTH, "m"),
+        "dia1": physical(MAX_LENGTH, "m"),
+        "dia2": physical(MAX_LENGTH, "m"),
+        "c_d": physical(MAX_CD, positive=False),
+        "d_t": physical(MAX_DRAG, "kg/m", positive=False),
         "d1": physical(MAX_DRAG, "kg m^2", positive=False),
         "d2": physical(MAX_DRAG, "kg m^2/s", positive=False),
         "rho": physical(MAX_RHO, "kg/m^3", positive=False),
         "g": physical(MAX_G, "m/s^2", positive=False),
-        "gauss_points": GAUSS_POINTS}
+        "gauss_points": GAUSS_POINTS,
+    }
     #: Ranges of the runtime parameters that are not fields (``plant.schedule`` keys):
     #: the fields they stand for, and the derived inertias, volume and added masses.
     RUNTIME_RANGES: ClassVar[dict[str, Range]] = {
-        "a_d": RANGES["d_v"], "a_l": RANGES["l_l"], "dia_d": RANGES["dia1"],
-        "dia_l": RANGES["dia2"], "cd_d": RANGES["c_d"], "cd_l": RANGES["c_d"],
+        "a_d": RANGES["d_v"],
+        "a_l": RANGES["l_l"],
+        "dia_d": RANGES["dia1"],
+        "dia_l": RANGES["dia2"],
+        "cd_d": RANGES["c_d"],
+        "cd_l": RANGES["c_d"],
         "d_d": Range(low=-MAX_LENGTH, high=MAX_LENGTH, unit="m"),
         "d_l": Range(low=-MAX_LENGTH, high=MAX_LENGTH, unit="m"),
         "V_v": physical(MAX_VOLUME, "m^3", positive=False),
         **{f"I_{a}": physical(MAX_INERTIA, "kg m^2") for a in "xyz"},
         **{f"A{i}": physical(MAX_MASS, "kg", positive=False) for i in (1, 2, 3)},
-        **{f"A{i}": physical(MAX_INERTIA, "kg m^2", positive=False) for i in (4, 5, 6)}}
+        **{f"A{i}": physical(MAX_INERTIA, "kg m^2", positive=False) for i in (4, 5, 6)},
+    }
 
     def __post_init__(self) -> None:
         check_fields(self, self.RANGES)
@@ -142,17 +153,38 @@ class Paper8DOFParams:
         UVMSDescription
         """
         links = (
-            DHLink("d", "q1", a=self.d_v, alpha=math.pi / 2, d=0.0, mass=self.m_d,
-                   diameter=self.dia1, c_d=self.c_d),
-            DHLink("l", "q2", a=self.l_l, alpha=-math.pi / 2, d=0.0, mass=self.m_l,
-                   diameter=self.dia2, c_d=self.c_d),
+            DHLink(
+                "d",
+                "q1",
+                a=self.d_v,
+                alpha=math.pi / 2,
+                d=0.0,
+                mass=self.m_d,
+                diameter=self.dia1,
+                c_d=self.c_d,
+            ),
+            DHLink(
+                "l",
+                "q2",
+                a=self.l_l,
+                alpha=-math.pi / 2,
+                d=0.0,
+                mass=self.m_l,
+                diameter=self.dia2,
+                c_d=self.c_d,
+            ),
         )
         return UVMSDescription(
-            vehicle=Vehicle(mass=self.m_v, radius=self.l_v, d_t=self.d_t, d1=self.d1,
-                            d2=self.d2),
-            links=links, mount=Mount(direction=(0.0, 0.0, 1.0)),
-            active=self.active, energy=self.energy, restoring=self.restoring,
-            rho=self.rho, g=self.g, gauss_points=self.gauss_points, euler=self.euler,
+            vehicle=Vehicle(mass=self.m_v, radius=self.l_v, d_t=self.d_t, d1=self.d1, d2=self.d2),
+            links=links,
+            mount=Mount(direction=(0.0, 0.0, 1.0)),
+            active=self.active,
+            energy=self.energy,
+            restoring=self.restoring,
+            rho=self.rho,
+            g=self.g,
+            gauss_points=self.gauss_points,
+            euler=self.euler,
         )
 
     def runtime_values(self) -> dict[str, float]:
@@ -192,8 +224,7 @@ class Paper8DOFParams:
         for k, v in changes.items():
             k2 = alias.get(k, k)
             if k2 not in fields:
-                raise ConfigError(k, "unknown parameter of paper-8dof",
-                                  ", ".join(sorted(fields)))
+                raise ConfigError(k, "unknown parameter of paper-8dof", ", ".join(sorted(fields)))
             out[k2] = v
         return dataclasses.replace(self, **out)
 

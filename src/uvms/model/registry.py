@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from uvms.errors import ConfigError
-from uvms.model.model import Model
 from uvms.model.description import ENERGY_CHOICES, EULER_AXES, RESTORING_CHOICES
+from uvms.model.model import Model
 from uvms.model.paper4 import Paper4DOFParams, paper_4dof
 from uvms.model.paper8 import Paper8DOFParams, paper_8dof
 from uvms.validation import NONNEGATIVE, Range, Spec
@@ -47,7 +47,7 @@ class ModelEntry:
     coordinates : tuple of str
         Names of all generalized coordinates (a model may activate fewer).
     angular : tuple of bool
-        Which of :attr:`coordinates` are angles [rad].
+        Which of ``coordinates`` are angles [rad].
     rigid_zero : tuple of str
         Runtime parameters set to zero in the ``"rigid"`` nominal model (added
         mass, drag and buoyancy): the rigid-body model a sliding-mode controller
@@ -91,11 +91,18 @@ class ModelEntry:
                 out[key] = Spec("choice", choices=choices, default=default)
             elif key in ranges:
                 rng = ranges[key]
-                out[key] = Spec("list" if isinstance(rng, tuple) else "number", rng,
-                                default=list(default) if isinstance(default, tuple) else default)
+                out[key] = Spec(
+                    "list" if isinstance(rng, tuple) else "number",
+                    rng,
+                    default=list(default) if isinstance(default, tuple) else default,
+                )
             elif key == "active":
-                out[key] = Spec("coordinates", choices=self.coordinates, default=None,
-                                doc="active coordinates (others locked at 0); none: all")
+                out[key] = Spec(
+                    "coordinates",
+                    choices=self.coordinates,
+                    default=None,
+                    doc="active coordinates (others locked at 0); none: all",
+                )
             else:
                 raise TypeError(f"{self.params.__name__}.{key} has no declared range")
         return out
@@ -130,9 +137,9 @@ class ModelEntry:
         if isinstance(rng, Range):
             return rng
         element = _element(name)
-        if element and isinstance(ranges.get(element[0]), tuple) and \
-                element[1] < len(ranges[element[0]]):
-            return ranges[element[0]][element[1]]  # type: ignore[no-any-return]
+        if element and isinstance(ranges.get(element[0]), tuple) and element[1] < len(ranges[element[0]]):
+            found: Range = ranges[element[0]][element[1]]
+            return found
         return NONNEGATIVE
 
     def is_angular(self, coordinate: str) -> bool:
@@ -141,7 +148,7 @@ class ModelEntry:
         Parameters
         ----------
         coordinate : str
-            One of :attr:`coordinates`.
+            One of ``coordinates``.
 
         Returns
         -------
@@ -201,9 +208,12 @@ class ModelEntry:
         change: dict[str, Any] | None = None
         if name in fields and isinstance(getattr(params, name), (int, float, type(None))):
             change = {name: value}
-        elif element and element[0] in fields and \
-                isinstance(getattr(params, element[0]), tuple) and \
-                element[1] < len(getattr(params, element[0])):
+        elif (
+            element
+            and element[0] in fields
+            and isinstance(getattr(params, element[0]), tuple)
+            and element[1] < len(getattr(params, element[0]))
+        ):
             vec = list(getattr(params, element[0]))
             vec[element[1]] = value
             change = {element[0]: tuple(vec)}
@@ -222,7 +232,7 @@ class ModelEntry:
         model : Model
             The plant (its parameters without schedules).
         kind : {"full", "rigid"}
-            ``"full"``: the plant's own parameters; ``"rigid"``: :attr:`rigid_zero`
+            ``"full"``: the plant's own parameters; ``"rigid"``: ``rigid_zero``
             set to zero, keeping the rigid-body inertia.
 
         Returns
@@ -231,8 +241,7 @@ class ModelEntry:
             A fresh, writable float64 copy.
         """
         if kind not in NOMINAL_KINDS:
-            raise ConfigError("nominal", f"unknown nominal model {kind!r}",
-                              ", ".join(NOMINAL_KINDS))
+            raise ConfigError("nominal", f"unknown nominal model {kind!r}", ", ".join(NOMINAL_KINDS))
         p = np.array(model.p, dtype=np.float64)
         if kind == "rigid":
             for i, name in enumerate(model.param_names):
@@ -250,8 +259,8 @@ def _element(name: str) -> tuple[str, int] | None:
 
 
 _SKIP = ("model", "q0", "qd0", "schedule")
-_BASE: dict[tuple, Model] = {}
-_BUILT: dict[tuple, Model] = {}
+_BASE: dict[tuple[Any, ...], Model] = {}
+_BUILT: dict[tuple[Any, ...], Model] = {}
 
 
 def _tagged(value: Any) -> Any:
@@ -276,22 +285,25 @@ def _build(entry: ModelEntry, values: dict[str, Any]) -> Model:
     allowed = entry.parameter_keys
     for key in values:
         if key not in allowed and key not in _SKIP:
-            raise ConfigError(f"plant.{key}", f"unknown key of {entry.name}",
-                              ", ".join(sorted((*allowed, *_SKIP))))
+            raise ConfigError(
+                f"plant.{key}", f"unknown key of {entry.name}", ", ".join(sorted((*allowed, *_SKIP)))
+            )
     struct = {k: _freeze(v) for k, v in values.items() if k in entry.structural}
-    params = {k: _freeze(v) for k, v in values.items()
-              if k not in _SKIP and k not in entry.structural}
+    params = {k: _freeze(v) for k, v in values.items() if k not in _SKIP and k not in entry.structural}
     for key, choices in entry.structural.items():
         if key in struct and choices is not None and struct[key] not in choices:
-            raise ConfigError(f"plant.{key}", f"unknown value {struct[key]!r}",
-                              ", ".join(choices))
+            raise ConfigError(f"plant.{key}", f"unknown value {struct[key]!r}", ", ".join(choices))
+    full_key: tuple[Any, ...] | None
     try:
-        key = (entry.name, _tagged(tuple(sorted(struct.items()))),
-               _tagged(tuple(sorted(params.items()))))
+        full_key = (
+            entry.name,
+            _tagged(tuple(sorted(struct.items()))),
+            _tagged(tuple(sorted(params.items()))),
+        )
     except TypeError:  # pragma: no cover - values of mixed types that do not sort
-        key = None
-    if key is not None and key in _BUILT:
-        return _BUILT[key]
+        full_key = None
+    if full_key is not None and full_key in _BUILT:
+        return _BUILT[full_key]
     bkey = (entry.name, _tagged(tuple(sorted(struct.items()))))
     try:
         base = _BASE.get(bkey)
@@ -304,8 +316,8 @@ def _build(entry: ModelEntry, values: dict[str, Any]) -> Model:
         raise ConfigError(field, exc.problem, exc.allowed) from None
     except TypeError as exc:  # a list where a number is expected, and the like
         raise ConfigError("plant", f"invalid value: {exc}") from None
-    if key is not None:
-        _BUILT[key] = model
+    if full_key is not None:
+        _BUILT[full_key] = model
     return model
 
 
@@ -325,12 +337,16 @@ MODELS: dict[str, ModelEntry] = {
         name="paper-8dof",
         factory=paper_8dof,
         params=Paper8DOFParams,
-        structural={"energy": ENERGY_CHOICES, "restoring": RESTORING_CHOICES,
-                    "active": None, "gauss_points": None, "euler": tuple(EULER_AXES)},
+        structural={
+            "energy": ENERGY_CHOICES,
+            "restoring": RESTORING_CHOICES,
+            "active": None,
+            "gauss_points": None,
+            "euler": tuple(EULER_AXES),
+        },
         coordinates=("x", "y", "z", "yaw", "pitch", "roll", "q1", "q2"),
         angular=(False, False, False, True, True, True, True, True),
-        rigid_zero=("A1", "A2", "A3", "A4", "A5", "A6", "d_t", "d1", "d2", "rho", "cd_d",
-                    "cd_l"),
+        rigid_zero=("A1", "A2", "A3", "A4", "A5", "A6", "d_t", "d1", "d2", "rho", "cd_d", "cd_l"),
         summary="the paper's 8-DOF UVMS (Section 2) with READING.md §3 defaults",
     ),
 }

@@ -15,6 +15,7 @@ the generated kernels are called with a parameter vector.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import sympy as sp
 
@@ -49,9 +50,9 @@ class SymbolicModel:
         Free-form notes of the builder (e.g. which switches were used).
     """
 
-    q: tuple
-    qd: tuple
-    params: tuple
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    params: tuple[sp.Symbol, ...]
     T: sp.Expr
     u: sp.Expr
     M: sp.Matrix
@@ -59,10 +60,10 @@ class SymbolicModel:
     C_matrix: sp.Matrix
     D: sp.Matrix
     h: sp.Matrix
-    defs: list = field(default_factory=list)
-    extra: dict = field(default_factory=dict)
+    defs: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
 
-    def expand(self, expr):
+    def expand(self, expr: Any) -> Any:
         """Substitute every intermediate symbol of :attr:`defs` into ``expr``.
 
         Parameters
@@ -89,7 +90,7 @@ def _simplify_entry(expr: sp.Expr, simplify: bool) -> sp.Expr:
     return expr
 
 
-def mass_matrix_from_energy(T: sp.Expr, qd: tuple, simplify: bool = True) -> sp.Matrix:
+def mass_matrix_from_energy(T: sp.Expr, qd: tuple[sp.Symbol, ...], simplify: bool = True) -> sp.Matrix:
     """Return ``M = ∂²T/∂q̇²`` of a kinetic energy quadratic in ``q̇``.
 
     Parameters
@@ -117,7 +118,9 @@ def mass_matrix_from_energy(T: sp.Expr, qd: tuple, simplify: bool = True) -> sp.
     return M
 
 
-def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple, dM: list | None = None) -> sp.Matrix:
+def christoffel_matrix(
+    M: sp.Matrix, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ...], dM: list[sp.Matrix] | None = None
+) -> sp.Matrix:
     """Coriolis matrix from Christoffel symbols of the first kind.
 
     ``C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i``; with this
@@ -152,7 +155,9 @@ def christoffel_matrix(M: sp.Matrix, q: tuple, qd: tuple, dM: list | None = None
     return C
 
 
-def _partials(M: sp.Matrix, q: tuple, defs: list) -> list:
+def _partials(
+    M: sp.Matrix, q: tuple[sp.Symbol, ...], defs: list[tuple[sp.Symbol, sp.Expr]]
+) -> list[sp.Matrix]:
     """``∂M/∂q_i`` as matrices of named symbols, appending their values to ``defs``.
 
     Naming each non-zero partial keeps ``C`` (a double sum over them) small
@@ -177,15 +182,15 @@ def lagrange(
     T: sp.Expr,
     u: sp.Expr,
     D: sp.Matrix,
-    q: tuple,
-    qd: tuple,
-    params: tuple,
+    q: tuple[sp.Symbol, ...],
+    qd: tuple[sp.Symbol, ...],
+    params: tuple[sp.Symbol, ...],
     *,
     M: sp.Matrix | None = None,
     h: sp.Matrix | None = None,
     simplify: bool = True,
-    defs: list | None = None,
-    extra: dict | None = None,
+    defs: list[tuple[sp.Symbol, sp.Expr]] | None = None,
+    extra: dict[str, Any] | None = None,
 ) -> SymbolicModel:
     """Derive every term of the equations of motion by Lagrange.
 
@@ -236,6 +241,16 @@ def lagrange(
     if h is None:
         h = sp.Matrix([sp.diff(u, qi) for qi in q])
     return SymbolicModel(
-        q=tuple(q), qd=tuple(qd), params=tuple(params), T=T, u=u, M=M, C=C,
-        C_matrix=Cm, D=sp.Matrix(D), h=sp.Matrix(h), defs=defs, extra=dict(extra or {}),
+        q=tuple(q),
+        qd=tuple(qd),
+        params=tuple(params),
+        T=T,
+        u=u,
+        M=M,
+        C=C,
+        C_matrix=Cm,
+        D=sp.Matrix(D),
+        h=sp.Matrix(h),
+        defs=defs,
+        extra=dict(extra or {}),
     )

@@ -31,7 +31,7 @@ from uvms.validation import decode_utf8
 
 __all__ = ["Scenario", "Setup", "load", "available", "parse_overrides", "apply_overrides"]
 
-_RAW_CACHE: dict[tuple[str, float], dict] = {}
+_RAW_CACHE: dict[tuple[str, float], dict[str, Any]] = {}
 
 
 class Scenario:
@@ -40,14 +40,14 @@ class Scenario:
     Parameters
     ----------
     data : dict
-        The resolved dict (see :func:`uvms.scenarios.schema.resolve`).
+        The resolved dict (see ``uvms.scenarios.schema.resolve``).
     source : str
         Where it came from (shipped name, path or ``"<dict>"``).
     setup : Setup, optional
         The model and parts built from ``data`` (built from it when not given).
     """
 
-    def __init__(self, data: dict, source: str = "<dict>", setup: Setup | None = None) -> None:
+    def __init__(self, data: dict[str, Any], source: str = "<dict>", setup: Setup | None = None) -> None:
         self._data = data
         self.source = source
         self._setup = setup
@@ -59,14 +59,15 @@ class Scenario:
             self._setup = resolve(copy.deepcopy(self._data))[1]
         return self._setup
 
-    def __getstate__(self) -> dict:
+    def __getstate__(self) -> dict[str, Any]:
         # Compiled kernels do not pickle: a copy sent to another process rebuilds its setup.
         return {"_data": self._data, "source": self.source, "_setup": None}
 
     @property
     def name(self) -> str:
         """The scenario's ``name``."""
-        return self._data["name"]
+        name: str = self._data["name"]
+        return name
 
     def __getitem__(self, key: str) -> Any:
         return self._data[key]
@@ -80,7 +81,7 @@ class Scenario:
             node = node[part]
         return node
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The resolved scenario as a plain, TOML-serialisable dict (a deep copy)."""
         return copy.deepcopy(self._data)
 
@@ -102,7 +103,7 @@ def available() -> list[str]:
     return sorted(p.stem for p in _data_dir().glob("*.toml"))
 
 
-def _read_toml(path: Path) -> dict:
+def _read_toml(path: Path) -> dict[str, Any]:
     key = (str(path), path.stat().st_mtime)
     hit = _RAW_CACHE.get(key)
     if hit is None:
@@ -155,7 +156,7 @@ def parse_overrides(overrides: Mapping[str, Any] | Sequence[str] | None) -> dict
     return out
 
 
-def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
+def apply_overrides(raw: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
     """Apply ``{dotted_key: value}`` to a raw scenario dict (in place) and return it.
 
     Changing ``controller.type`` drops the base scenario's controller keys that the
@@ -176,8 +177,12 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
     """
     new_type = overrides.get("controller.type")
     ctrl = raw.get("controller")
-    if new_type is not None and isinstance(ctrl, dict) and new_type in REGISTRY \
-            and ctrl.get("type") != new_type:
+    if (
+        new_type is not None
+        and isinstance(ctrl, dict)
+        and new_type in REGISTRY
+        and ctrl.get("type") != new_type
+    ):
         cls = REGISTRY[new_type]
         keep = set(cls.keys) | {"type", "L"} | ({"tuner"} if cls.tunable else set())
         for k in list(ctrl):
@@ -193,15 +198,20 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
             if nxt is None:
                 nxt = node[part] = {}
             elif not isinstance(nxt, dict):
-                raise ConfigError(".".join(parts[: i + 1]), f"is a value ({nxt!r}), not a table",
-                                  "override a key inside a table")
+                raise ConfigError(
+                    ".".join(parts[: i + 1]),
+                    f"is a value ({nxt!r}), not a table",
+                    "override a key inside a table",
+                )
             node = nxt
         node[parts[-1]] = value
     return raw
 
 
-def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
-         overrides: Mapping[str, Any] | Sequence[str] | None = None) -> Scenario:
+def load(
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | Scenario,
+    overrides: Mapping[str, Any] | Sequence[str] | None = None,
+) -> Scenario:
     """Load, override and validate a scenario.
 
     Parameters
@@ -231,13 +241,15 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
         else:
             path = Path(text)
             if not path.exists():
-                raise ConfigError("scenario", f"no shipped scenario or file named {text!r}",
-                                  ", ".join(available()) + ", or a path to a .toml file")
+                raise ConfigError(
+                    "scenario",
+                    f"no shipped scenario or file named {text!r}",
+                    ", ".join(available()) + ", or a path to a .toml file",
+                )
         raw, source = _read_toml(path), str(path)
         raw.setdefault("name", path.stem)
     else:
-        raise ConfigError("scenario", f"cannot load a {type(scenario).__name__}",
-                          "a name, a path or a dict")
+        raise ConfigError("scenario", f"cannot load a {type(scenario).__name__}", "a name, a path or a dict")
     # A run's own copy (``scenario.toml`` written by ``uvms run``) carries a
     # ``[versions]`` table: provenance, not part of the scenario.
     if isinstance(raw.get("versions"), Mapping):

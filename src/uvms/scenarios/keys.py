@@ -51,7 +51,7 @@ class KeyRow:
         return {"key": self.key, "when": dict(self.when), **self.spec.to_dict()}
 
 
-def _part_rows(table: str, registry: Any, when: tuple = ()) -> list[KeyRow]:
+def _part_rows(table: str, registry: Any, when: tuple[tuple[str, str], ...] = ()) -> list[KeyRow]:
     rows = []
     for name, cls in registry.items():
         cond = (*when, (f"{table}.type", name))
@@ -63,8 +63,10 @@ def _part_rows(table: str, registry: Any, when: tuple = ()) -> list[KeyRow]:
 def _type_rows(table: str) -> list[KeyRow]:
     """``<table>.type`` and the keys of each of its types (a table of :data:`PART_TABLES`)."""
     registry, default = PART_TABLES[table]
-    return [KeyRow(f"{table}.type", Spec("choice", choices=registry.names(), default=default)),
-            *_part_rows(table, registry)]
+    return [
+        KeyRow(f"{table}.type", Spec("choice", choices=registry.names(), default=default)),
+        *_part_rows(table, registry),
+    ]
 
 
 def key_table() -> tuple[KeyRow, ...]:
@@ -82,15 +84,16 @@ def key_table() -> tuple[KeyRow, ...]:
     for name, entry in MODELS.items():
         when = (("plant.model", name),)
         rows += [KeyRow(f"plant.{k}", s, when) for k, s in entry.key_specs().items()]
-        rows += [KeyRow(f"plant.schedule.{r}", Spec("expression", entry.runtime_range(r),
-                                                    doc=f"{r}(t)"), when)
-                 for r in entry.runtime_names()]
+        rows += [
+            KeyRow(f"plant.schedule.{r}", Spec("expression", entry.runtime_range(r), doc=f"{r}(t)"), when)
+            for r in entry.runtime_names()
+        ]
     rows += _type_rows("reference")
-    rows.append(KeyRow("controller.type", Spec("choice", choices=REGISTRY.names(),
-                                               doc="required")))
+    rows.append(KeyRow("controller.type", Spec("choice", choices=REGISTRY.names(), doc="required")))
     rows += _part_rows("controller", REGISTRY)
-    rows.append(KeyRow("controller.tuner.type", Spec("choice", choices=("none", *TUNERS.names()),
-                                                     default="none")))
+    rows.append(
+        KeyRow("controller.tuner.type", Spec("choice", choices=("none", *TUNERS.names()), default="none"))
+    )
     rows += _part_rows("controller.tuner", TUNERS)
     for table in ("disturbance", "noise", "actuator"):
         rows += _type_rows(table)
@@ -106,8 +109,7 @@ def table_json() -> str:
     -------
     str
     """
-    return json.dumps([r.to_dict() for r in key_table()], indent=1, sort_keys=True,
-                      allow_nan=False) + "\n"
+    return json.dumps([r.to_dict() for r in key_table()], indent=1, sort_keys=True, allow_nan=False) + "\n"
 
 
 def _default(spec: Spec) -> str:
@@ -128,8 +130,9 @@ def table_markdown() -> str:
     for row in key_table():
         when = ", ".join(f"{k} = {v}" for k, v in row.when) or "always"
         spec = row.spec
-        allowed = spec.allowed() if spec.shape != "per_dof" else \
-            f"{spec.allowed()}, each (a number or a list of n)"
+        allowed = (
+            spec.allowed() if spec.shape != "per_dof" else f"{spec.allowed()}, each (a number or a list of n)"
+        )
         if spec.shape == "expression":
             allowed = f"expression in t with values in {spec.allowed()}"
         if spec.shape == "list":
@@ -165,8 +168,10 @@ def _numbers_inside(rng: Range) -> list[float]:
         out.append(hi - 1.0)  # type: ignore[operator]
     out.append(1.0)  # a typical value, when the range holds it
     if rng.kind == "int":
-        return sorted({int(x) for x in out if float(x).is_integer()} | {int(round(x)) for x in out
-                                                                          if rng.contains(round(x))})
+        return sorted(
+            {int(x) for x in out if float(x).is_integer()}
+            | {int(round(x)) for x in out if rng.contains(round(x))}
+        )
     return [x for x in dict.fromkeys(out) if rng.contains(x)]
 
 
@@ -252,30 +257,42 @@ def outside(spec: Spec, n: int) -> list[Any]:
     if spec.shape == "per_dof":
         bad = _numbers_outside(rng)  # type: ignore[arg-type]
         good = _numbers_inside(rng)[0]  # type: ignore[arg-type]
-        return bad + [[good] * (n + 1), [good] * (n - 1), [bad[-1]] + [good] * (n - 1),
-                      [[good]] * n, "1"] + wrong_types
+        return (
+            bad
+            + [[good] * (n + 1), [good] * (n - 1), [bad[-1]] + [good] * (n - 1), [[good]] * n, "1"]
+            + wrong_types
+        )
     if spec.shape == "list":
         rows = [_numbers_inside(r) for r in rng]  # type: ignore[union-attr]
         first = [r[0] for r in rows]
         out = [first + [first[-1]], first[:-1], 1.0, "1"] + wrong_types
-        for i, r in enumerate(rng):  # type: ignore[union-attr,arg-type]
-            out.append([*first[:i], _numbers_outside(r)[-1], *first[i + 1:]])
+        for i, r in enumerate(rng):  # type: ignore[arg-type]
+            out.append([*first[:i], _numbers_outside(r)[-1], *first[i + 1 :]])
         return out
     if spec.shape == "choice":
         return ["no-such-choice", "", 1, [spec.choices[0]], {"type": spec.choices[0]}, True]
     if spec.shape == "text":
         return [1, [], {"a": 1}, True]
     if spec.shape == "expression":
-        return [repr(v) for v in _numbers_outside(rng)[3:]] + ["1/0", "sqrt(-1)", "t +", 1.0,
-                                                                  "nope(t)"]  # type: ignore[arg-type]
+        return [repr(v) for v in _numbers_outside(rng)[3:]] + ["1/0", "sqrt(-1)", "t +", 1.0, "nope(t)"]  # type: ignore[arg-type]
     if spec.shape == "fis":
         return [1, "", "no-such-file.fis", [spec.default]] + wrong_types
     if spec.shape == "M_bar":
         eye = [[float(i == j) for j in range(n)] for i in range(n)]
         indefinite = [row[:] for row in eye]
         indefinite[0][0] = -1.0
-        return ["no-such-choice", 0.0, -1.0, math.nan, [1.0] * (n + 1), [1.0] * (n - 1) + [0.0],
-                [[0.0] * n] * n, indefinite, eye[:-1], [eye[0], *([1.0] * (n - 1))]] + wrong_types
+        return [
+            "no-such-choice",
+            0.0,
+            -1.0,
+            math.nan,
+            [1.0] * (n + 1),
+            [1.0] * (n - 1) + [0.0],
+            [[0.0] * n] * n,
+            indefinite,
+            eye[:-1],
+            [eye[0], *([1.0] * (n - 1))],
+        ] + wrong_types
     if spec.shape == "coordinates":
         return ["x", 1, ["no-such-coordinate"]] + wrong_types
     raise TypeError(f"outside() does not know shape {spec.shape!r}")

@@ -26,22 +26,38 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uvms.control import REGISTRY, TUNERS, build_controller, build_tuner, tuner_type
 from uvms.errors import ConfigError
 from uvms.model import MODELS, model_entry
 from uvms.parts import Registry
-from uvms.sim import (ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant,
-                      SimOptions)
+from uvms.sim import ACTUATORS, ENVIRONMENTS, REFERENCES, SENSORS, ClosedLoop, Plant, SimOptions
 from uvms.sim.simulator import METRIC_SPECS, SEED, SIM_SPECS, check_run_size
 from uvms.validation import Range, Spec
 
-TOP_KEYS = ("name", "description", "duration", "seed", "plant", "reference", "controller",
-            "disturbance", "noise", "actuator", "sim", "metrics")
+if TYPE_CHECKING:
+    from uvms.control import Controller
+    from uvms.control.tuner import FuzzyGainTuner
+    from uvms.parts import Part
+
+TOP_KEYS = (
+    "name",
+    "description",
+    "duration",
+    "seed",
+    "plant",
+    "reference",
+    "controller",
+    "disturbance",
+    "noise",
+    "actuator",
+    "sim",
+    "metrics",
+)
 
 #: Tables holding one part each: table -> (registry, default type).
-PART_TABLES: dict[str, tuple[Registry, str]] = {
+PART_TABLES: dict[str, tuple[Registry[Any], str]] = {
     "reference": (REFERENCES, "paper"),
     "disturbance": (ENVIRONMENTS, "none"),
     "noise": (SENSORS, "none"),
@@ -54,9 +70,18 @@ MAX_DURATION = 1e6
 TOP_SPECS: dict[str, Spec] = {
     "name": Spec("text", default="scenario", doc="the run's name (the file stem when loaded)"),
     "description": Spec("text", default="", doc="free text"),
-    "duration": Spec("number", Range(low=0.0, low_open=True, high=MAX_DURATION, unit="s",
-                                     why="simulated time; at least one control period"),
-                     default=10.0, doc="simulated time"),
+    "duration": Spec(
+        "number",
+        Range(
+            low=0.0,
+            low_open=True,
+            high=MAX_DURATION,
+            unit="s",
+            why="simulated time; at least one control period",
+        ),
+        default=10.0,
+        doc="simulated time",
+    ),
     "seed": Spec("number", SEED, default=0, doc="seed of the run's random draws"),
 }
 
@@ -97,28 +122,27 @@ class Setup:
     options: SimOptions
 
 
-def _table(raw: dict, key: str) -> dict:
+def _table(raw: dict[str, Any], key: str) -> dict[str, Any]:
     value = raw.get(key, {})
     if not isinstance(value, dict):
         raise ConfigError(key, f"must be a table, got {value!r}", f"[{key}]")
     return value
 
 
-def _keys(table: dict, allowed: tuple[str, ...] | list[str], prefix: str) -> None:
+def _keys(table: dict[str, Any], allowed: tuple[str, ...] | list[str], prefix: str) -> None:
     for k in table:
         if k not in allowed:
-            raise ConfigError(f"{prefix}.{k}" if prefix else k, "unknown key",
-                              ", ".join(sorted(allowed)))
+            raise ConfigError(f"{prefix}.{k}" if prefix else k, "unknown key", ", ".join(sorted(allowed)))
 
 
-def _plant(raw: dict) -> tuple[dict, Any]:
+def _plant(raw: dict[str, Any]) -> tuple[dict[str, Any], Plant]:
     plant = copy.deepcopy(_table(raw, "plant"))
     entry = model_entry(plant.get("model", PLANT_SPECS["model"].default))
     plant["model"] = entry.name
     _keys(plant, ["model", "q0", "qd0", "schedule", *entry.parameter_keys], "plant")
     sched = plant.get("schedule", {})
     if not isinstance(sched, dict):
-        raise ConfigError("plant.schedule", "must be a table of parameter = \"expression in t\"")
+        raise ConfigError("plant.schedule", 'must be a table of parameter = "expression in t"')
     model = entry.build(plant)
     for key in ("q0", "qd0"):
         plant[key] = list(PLANT_SPECS[key].check(f"plant.{key}", plant.get(key, 0.0), model.n))
@@ -126,7 +150,7 @@ def _plant(raw: dict) -> tuple[dict, Any]:
     return plant, Plant(model=model, schedules=plant["schedule"])
 
 
-def _part_table(raw: dict, table: str, n: int) -> tuple[dict, Any]:
+def _part_table(raw: dict[str, Any], table: str, n: int) -> tuple[dict[str, Any], Part]:
     registry, default = PART_TABLES[table]
     cfg = {"type": default, **_table(raw, table)}
     cls = registry.get(cfg["type"], f"{table}.type")
@@ -134,14 +158,14 @@ def _part_table(raw: dict, table: str, n: int) -> tuple[dict, Any]:
     return resolved, cls.from_config(resolved, n, table)
 
 
-def _sim(raw: dict) -> dict:
+def _sim(raw: dict[str, Any]) -> dict[str, Any]:
     d = {**DEFAULTS["sim"], **_table(raw, "sim")}
     _keys(d, tuple(DEFAULTS["sim"]), "sim")
     checked = SimOptions(**d)  # validates and normalises every value
     return {k: getattr(checked, k) for k in DEFAULTS["sim"]}
 
 
-def _metrics(raw: dict, n: int) -> dict:
+def _metrics(raw: dict[str, Any], n: int) -> dict[str, Any]:
     d = {**DEFAULTS["metrics"], **_table(raw, "metrics")}
     _keys(d, tuple(DEFAULTS["metrics"]), "metrics")
     # A transient beyond the duration is allowed: the after-transient metrics are then None.
@@ -151,20 +175,23 @@ def _metrics(raw: dict, n: int) -> dict:
     return d
 
 
-def _controller(raw: dict, n: int) -> tuple[dict, Any, Any]:
+def _controller(raw: dict[str, Any], n: int) -> tuple[dict[str, Any], Controller, FuzzyGainTuner | None]:
     c = copy.deepcopy(_table(raw, "controller"))
     cls = REGISTRY.get(c.get("type"), "controller.type")
     resolved = cls.resolve(c, n, "controller")
     controller = build_controller(resolved, n)
     if "tuner" in c:
         ttype = tuner_type(c)
-        resolved["tuner"] = c["tuner"] if ttype == "none" else TUNERS[ttype].resolve(
-            c["tuner"], n, "controller.tuner", controller=controller)
+        resolved["tuner"] = (
+            c["tuner"]
+            if ttype == "none"
+            else TUNERS[ttype].resolve(c["tuner"], n, "controller.tuner", controller=controller)
+        )
     tuner = build_tuner(resolved, controller, n)
     return resolved, controller, tuner
 
 
-def resolve(raw: dict) -> tuple[dict, Setup]:
+def resolve(raw: dict[str, Any]) -> tuple[dict[str, Any], Setup]:
     """Validate a raw scenario dict; return it with every default filled in, and its setup.
 
     Parameters
@@ -198,22 +225,41 @@ def resolve(raw: dict) -> tuple[dict, Setup]:
     out["metrics"] = _metrics(raw, n)
     L = float(out["controller"]["L"])
     if out["duration"] < L:
-        raise ConfigError("duration", f"shorter than one control period ({L:g} s)",
-                          f"[{L:g}, {MAX_DURATION:g}] s")
+        raise ConfigError(
+            "duration", f"shorter than one control period ({L:g} s)", f"[{L:g}, {MAX_DURATION:g}] s"
+        )
     # Refused here, before anything is written, rather than when the run allocates.
-    check_run_size(n, L, out["duration"], out["sim"]["record_every"],
-                   noisy=getattr(sensor, "draws_noise", False))
+    check_run_size(
+        n, L, out["duration"], out["sim"]["record_every"], noisy=getattr(sensor, "draws_noise", False)
+    )
     plant.check_schedules(out["duration"], L, out["sim"]["substeps"])
-    system = ClosedLoop(plant=plant, controller=controller, reference=reference, tuner=tuner,
-                        sensor=sensor, actuator=actuator, environment=environment)
+    system = ClosedLoop(
+        plant=plant,
+        controller=controller,
+        reference=reference,
+        tuner=tuner,
+        sensor=sensor,
+        actuator=actuator,
+        environment=environment,
+    )
     simcfg, met = out["sim"], out["metrics"]
     band = met["settling_band"]
-    options = SimOptions(substeps=simcfg["substeps"], record_every=simcfg["record_every"],
-                         integrator=simcfg["integrator"], rtol=simcfg["rtol"],
-                         atol=simcfg["atol"], divergence_bound=simcfg["divergence_bound"],
-                         transient=met["transient"],
-                         settling_band=tuple(band) if isinstance(band, list) else band,
-                         seed=out["seed"])
-    setup = Setup(system=system, duration=out["duration"], q0=tuple(out["plant"]["q0"]),
-                  qd0=tuple(out["plant"]["qd0"]), options=options)
+    options = SimOptions(
+        substeps=simcfg["substeps"],
+        record_every=simcfg["record_every"],
+        integrator=simcfg["integrator"],
+        rtol=simcfg["rtol"],
+        atol=simcfg["atol"],
+        divergence_bound=simcfg["divergence_bound"],
+        transient=met["transient"],
+        settling_band=tuple(band) if isinstance(band, list) else band,
+        seed=out["seed"],
+    )
+    setup = Setup(
+        system=system,
+        duration=out["duration"],
+        q0=tuple(out["plant"]["q0"]),
+        qd0=tuple(out["plant"]["qd0"]),
+        options=options,
+    )
     return out, setup

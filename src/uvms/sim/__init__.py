@@ -11,17 +11,43 @@
 A scenario is run by :func:`uvms.run` (:mod:`uvms.runner`).
 """
 
-from uvms.sim.actuators import ACTUATORS, IdealActuator
 from uvms.sim.actuator_lag import FirstOrderLag
+from uvms.sim.actuators import ACTUATORS, IdealActuator
 from uvms.sim.environment import ENVIRONMENTS, NoEnvironment, SineDisturbance
 from uvms.sim.plant import Plant
-from uvms.sim.references import (REFERENCES, ComponentsReference, PaperReference,
-                                 RowsReference, reference_rows)
+from uvms.sim.references import REFERENCES, ComponentsReference, PaperReference, RowsReference, reference_rows
 from uvms.sim.sensors import SENSORS, ExactSensor, GaussianNoise
-from uvms.sim.simulator import (MAX_PERIODS, MAX_RUN_BYTES, ClosedLoop, Result, SimOptions,
-                                check_run_size, simulate)
+from uvms.sim.simulator import (
+    MAX_PERIODS,
+    MAX_RUN_BYTES,
+    ClosedLoop,
+    Result,
+    SimOptions,
+    check_run_size,
+    simulate,
+)
 
-__all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "check_run_size", "ACTUATORS", "ENVIRONMENTS", "REFERENCES", "SENSORS", "ClosedLoop",
-           "ComponentsReference", "ExactSensor", "FirstOrderLag", "GaussianNoise",
-           "IdealActuator", "NoEnvironment", "PaperReference", "Plant", "Result",
-           "RowsReference", "SimOptions", "SineDisturbance", "reference_rows", "simulate"]
+__all__ = [
+    "MAX_PERIODS",
+    "MAX_RUN_BYTES",
+    "check_run_size",
+    "ACTUATORS",
+    "ENVIRONMENTS",
+    "REFERENCES",
+    "SENSORS",
+    "ClosedLoop",
+    "ComponentsReference",
+    "ExactSensor",
+    "FirstOrderLag",
+    "GaussianNoise",
+    "IdealActuator",
+    "NoEnvironment",
+    "PaperReference",
+    "Plant",
+    "Result",
+    "RowsReference",
+    "SimOptions",
+    "SineDisturbance",
+    "reference_rows",
+    "simulate",
+]

@@ -23,15 +23,22 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.parts import BuildContext, Layout, PerDof
-from uvms.validation import Range
 from uvms.sim.actuators import ACTUATORS, Actuator
+from uvms.validation import Range
 
 __all__ = ["FirstOrderLag", "lag_commit", "lag_output"]
 
 
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
+
+
 @nb.njit(cache=True, inline="always")
-def lag_output(ap, as_, tau, s, out):
+def lag_output(
+    ap: tuple[np.ndarray, ...], as_: np.ndarray, tau: np.ndarray, s: float, out: np.ndarray
+) -> None:
     """``out_i = τ_i + (τ_a,i − τ_i) e^(−s/T_i)`` with ``τ_a`` the state at the period start."""
     inv_T = ap[0]
     for i in range(tau.shape[0]):
@@ -39,7 +46,7 @@ def lag_output(ap, as_, tau, s, out):
 
 
 @nb.njit(cache=True, inline="always")
-def lag_commit(ap, as_, tau, L):
+def lag_commit(ap: tuple[np.ndarray, ...], as_: np.ndarray, tau: np.ndarray, L: float) -> None:
     """``τ_a ← τ_a(t_k + L)``."""
     inv_T = ap[0]
     for i in range(tau.shape[0]):
@@ -59,7 +66,8 @@ class FirstOrderLag(Actuator):
 
     type_name: ClassVar[str] = "first-order"
     per_dof: ClassVar[dict[str, PerDof]] = {
-        "time_constant": PerDof("time_constant", 0.05, Range(low=0.0, low_open=True, unit="s"))}
+        "time_constant": PerDof("time_constant", 0.05, Range(low=0.0, low_open=True, unit="s"))
+    }
     layout: ClassVar[Layout] = Layout(applied=lambda n: n)
     output: ClassVar[Any] = lag_output
     commit: ClassVar[Any] = lag_commit

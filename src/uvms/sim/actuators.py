@@ -12,35 +12,45 @@ Compiled signatures::
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numba as nb
 
+from uvms.cache import numba_cache_depends_on
 from uvms.parts import Part, Registry
 
+if TYPE_CHECKING:
+    import numpy as np
+
 __all__ = ["Actuator", "ACTUATORS", "IdealActuator", "ideal_commit", "ideal_output"]
+
 
 class Actuator(Part):
     """Base class of the actuators: ``output`` and ``commit`` are their compiled stages."""
 
     kind: ClassVar[str] = "actuator"
-    stages: ClassVar[dict[str, str]] = {"actuator_output": "output",
-                                        "actuator_commit": "commit"}
+    stages: ClassVar[dict[str, str]] = {"actuator_output": "output", "actuator_commit": "commit"}
 
 
 #: Registry of ``actuator.type`` names.
-ACTUATORS: Registry = Registry("actuator", "actuator.type")
+ACTUATORS: Registry[type[Actuator]] = Registry("actuator", "actuator.type")
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True, inline="always")
-def ideal_output(ap, as_, tau, s, out):
+def ideal_output(
+    ap: tuple[np.ndarray, ...], as_: np.ndarray, tau: np.ndarray, s: float, out: np.ndarray
+) -> None:
     """``out = tau``."""
     for i in range(tau.shape[0]):
         out[i] = tau[i]
 
 
 @nb.njit(cache=True, inline="always")
-def ideal_commit(ap, as_, tau, L):
+def ideal_commit(ap: tuple[np.ndarray, ...], as_: np.ndarray, tau: np.ndarray, L: float) -> None:
     """No state."""
     return
 

@@ -1,4 +1,4 @@
-"""Bind a combination of parts to the loop of :mod:`uvms.sim.loop`.
+"""Bind a combination of parts to the loop of ``uvms.sim.loop``.
 
 Numba caches a function on disk only if it does not receive other jitted
 functions as arguments (measured with numba 0.68: every process adds a new cache
@@ -18,29 +18,57 @@ import inspect
 import types
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numba as nb
 
-from uvms.cache import load_generated
+from uvms.cache import load_generated, numba_cache_depends_on
 from uvms.sim import loop as _loop
+
+if TYPE_CHECKING:
+    from typing import Protocol, TypeGuard
+
+    import numpy as np
+
+    class _Dispatcher(Protocol):
+        """What this module uses of a Numba dispatcher."""
+
+        py_func: Callable[..., Any]
+
+        def __call__(self, *args: Any) -> Any: ...
+
 
 __all__ = ["bind", "dependencies", "no_features", "no_kernel"]
 
 
+# the cached code of this module's functions contains the functions they call from these
+numba_cache_depends_on(__file__, ("uvms.sim.loop", "uvms.sim.expr"))
+
+
 @nb.njit(cache=True, inline="always")
-def no_features(tp, ts, k, t, L, q, qd, qr, qdr, xin):
+def no_features(
+    tp: tuple[np.ndarray, ...],
+    ts: np.ndarray,
+    k: int,
+    t: float,
+    L: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qr: np.ndarray,
+    qdr: np.ndarray,
+    xin: np.ndarray,
+) -> None:
     """No tuner: no features."""
     return
 
 
 @nb.njit(cache=True, inline="always")
-def no_kernel(data, x):
+def no_kernel(data: Any, x: np.ndarray) -> float:
     """No tuner: not called (``HAS_TUNER`` is false)."""
     return 1.0
 
 
-def _is_dispatcher(obj: Any) -> bool:
+def _is_dispatcher(obj: Any) -> TypeGuard[_Dispatcher]:
     return hasattr(obj, "py_func") and hasattr(obj, "targetoptions")
 
 
@@ -95,11 +123,10 @@ def dependencies(fn: Callable[..., Any]) -> list[str]:
     return sorted(files)
 
 
-_BOUND: dict[tuple, types.ModuleType] = {}
+_BOUND: dict[tuple[Any, ...], types.ModuleType] = {}
 
 
-def bind(functions: Mapping[str, Callable[..., Any]], flags: Mapping[str, Any]
-         ) -> types.ModuleType:
+def bind(functions: Mapping[str, Callable[..., Any]], flags: Mapping[str, Any]) -> types.ModuleType:
     """The loop module for one combination of compiled functions and flags.
 
     Parameters
@@ -113,14 +140,13 @@ def bind(functions: Mapping[str, Callable[..., Any]], flags: Mapping[str, Any]
     Returns
     -------
     module
-        A copy of :mod:`uvms.sim.loop` with the stages bound (``run_chunk``, ``accel``).
+        A copy of ``uvms.sim.loop`` with the stages bound (``run_chunk``, ``accel``).
     """
     missing = [s for s in _loop.STAGES if s not in functions]
     extra = [s for s in functions if s not in _loop.STAGES]
     if missing or extra or set(flags) != set(_loop.FLAGS):
         raise ValueError(f"bad binding: missing {missing}, unknown {extra}, flags {sorted(flags)}")
-    memo = (tuple((s, id(functions[s])) for s in _loop.STAGES),
-            tuple((f, flags[f]) for f in _loop.FLAGS))
+    memo = (tuple((s, id(functions[s])) for s in _loop.STAGES), tuple((f, flags[f]) for f in _loop.FLAGS))
     hit = _BOUND.get(memo)
     if hit is not None:
         return hit
@@ -128,16 +154,18 @@ def bind(functions: Mapping[str, Callable[..., Any]], flags: Mapping[str, Any]
     lines = []
     for stage in _loop.STAGES:
         fn = functions[stage]
-        if not _is_dispatcher(fn):
+        if _is_dispatcher(fn):
+            py = fn.py_func
+        else:
             raise TypeError(f"stage {stage}: {fn!r} is not a numba.njit function")
-        py = fn.py_func
         lines.append(f"# {stage} = {py.__module__}.{py.__qualname__}")
         deps.update(dependencies(fn))
     lines += [f"# {flag} = {flags[flag]!r}" for flag in _loop.FLAGS]
     source = Path(_loop.__file__).read_text(encoding="utf-8")
-    source = ("# A copy of uvms/sim/loop.py bound to one combination of parts by\n"
-              "# uvms.sim.compose (generated; do not edit).\n" + "\n".join(lines) + "\n"
-              + source)
+    source = (
+        "# A copy of uvms/sim/loop.py bound to one combination of parts by\n"
+        "# uvms.sim.compose (generated; do not edit).\n" + "\n".join(lines) + "\n" + source
+    )
     module = load_generated("sim", source, sorted(deps), name_prefix="uvms_loop")
     for stage in _loop.STAGES:
         setattr(module, stage, functions[stage])

@@ -17,10 +17,12 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.parts import BuildContext, Part, PerDof, Registry
 from uvms.validation import Range
 
 __all__ = ["Environment", "ENVIRONMENTS", "NoEnvironment", "SineDisturbance", "no_force", "sine_force"]
+
 
 class Environment(Part):
     """Base class of the environment parts: ``force`` is the compiled ``environment_force``."""
@@ -30,17 +32,25 @@ class Environment(Part):
 
 
 #: Registry of ``disturbance.type`` names.
-ENVIRONMENTS: Registry = Registry("disturbance", "disturbance.type")
+ENVIRONMENTS: Registry[type[Environment]] = Registry("disturbance", "disturbance.type")
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True, inline="always")
-def no_force(ep, es, t, q, qd, tau):
+def no_force(
+    ep: tuple[np.ndarray, ...], es: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+) -> None:
     """Nothing acts on the plant besides ``tau``."""
     return
 
 
 @nb.njit(cache=True, inline="always")
-def sine_force(ep, es, t, q, qd, tau):
+def sine_force(
+    ep: tuple[np.ndarray, ...], es: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+) -> None:
     """``tau_i -= a_i sin(2π f_i t + ϕ_i)``; rows of ``ep[0]`` are ``(a, f [Hz], ϕ)``."""
     dist, active = ep
     if active[0] != 0.0:
@@ -76,7 +86,8 @@ class SineDisturbance(Environment):
     per_dof: ClassVar[dict[str, PerDof]] = {
         "amplitude": PerDof("amplitude", 1.0, Range(unit="N or N m")),
         "frequency": PerDof("frequency", 4.0, Range(low=0.0, unit="Hz")),
-        "phase": PerDof("phase", 0.0, Range(unit="rad"))}
+        "phase": PerDof("phase", 0.0, Range(unit="rad")),
+    }
 
     force: ClassVar[Any] = sine_force
 
@@ -86,9 +97,16 @@ class SineDisturbance(Environment):
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
         """``(rows (a, f, ϕ) per coordinate, [whether any amplitude is non-zero])``."""
-        rows = np.ascontiguousarray(np.stack([np.asarray(self.amplitude, float),
-                                              np.asarray(self.frequency, float),
-                                              np.asarray(self.phase, float)], axis=1))
+        rows = np.ascontiguousarray(
+            np.stack(
+                [
+                    np.asarray(self.amplitude, float),
+                    np.asarray(self.frequency, float),
+                    np.asarray(self.phase, float),
+                ],
+                axis=1,
+            )
+        )
         if rows.shape != (ctx.n, 3):
             raise ValueError(f"disturbance must have {ctx.n} rows, got {rows.shape[0]}")
         return (rows, np.array([1.0 if np.any(rows[:, 0] != 0.0) else 0.0]))

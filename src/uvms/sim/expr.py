@@ -14,12 +14,12 @@ import math
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.errors import ConfigError
 
 # Op codes of the postfix program (column 0), argument in column 1.
 PUSH, TIME, ADD, SUB, MUL, DIV, POW, NEG = 0, 1, 2, 3, 4, 5, 6, 7
-FUNCS = {"sin": 8, "cos": 9, "tan": 10, "exp": 11, "log": 12, "sqrt": 13, "abs": 14,
-         "tanh": 15}
+FUNCS = {"sin": 8, "cos": 9, "tan": 10, "exp": 11, "log": 12, "sqrt": 13, "abs": 14, "tanh": 15}
 _BINOPS = {ast.Add: ADD, ast.Sub: SUB, ast.Mult: MUL, ast.Div: DIV, ast.Pow: POW}
 #: Deepest stack an expression may need.
 STACK = 32
@@ -48,8 +48,9 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
     if not isinstance(text, str):
         raise ConfigError(field, f"must be an expression string in t, got {text!r}", allowed)
     if len(text) > MAX_LENGTH:
-        raise ConfigError(field, f"expression of {len(text)} characters is too long",
-                          f"at most {MAX_LENGTH} characters")
+        raise ConfigError(
+            field, f"expression of {len(text)} characters is too long", f"at most {MAX_LENGTH} characters"
+        )
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError:
@@ -66,8 +67,11 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
         depth[1] = max(depth[1], depth[0])
 
     def emit(node: ast.AST) -> None:
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-                and not isinstance(node.value, bool):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool)
+        ):
             consts.append(float(node.value))
             push(PUSH, len(consts) - 1, 1)
         elif isinstance(node, ast.Name) and node.id == "t":
@@ -83,13 +87,17 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
             emit(node.operand)
             if isinstance(node.op, ast.USub):
                 push(NEG, 0, 0)
-        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-              and node.func.id in FUNCS and len(node.args) == 1 and not node.keywords):
+        elif (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in FUNCS
+            and len(node.args) == 1
+            and not node.keywords
+        ):
             emit(node.args[0])
             push(FUNCS[node.func.id], 0, 0)
         else:
-            raise ConfigError(field, f"unsupported element {ast.unparse(node)!r} in {text!r}",
-                              allowed)
+            raise ConfigError(field, f"unsupported element {ast.unparse(node)!r} in {text!r}", allowed)
 
     try:
         emit(tree.body)
@@ -102,8 +110,14 @@ def compile_expression(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
 
 # error_model="numpy": 1/0 is inf and log(0) is -inf rather than an exception out of the
 # compiled loop; the schedules are checked for such values before a run (uvms.sim.plant).
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
+
+
 @nb.njit(cache=True, error_model="numpy")
-def eval_program(ops, consts, start, stop, t, stack):
+def eval_program(
+    ops: np.ndarray, consts: np.ndarray, start: int, stop: int, t: float, stack: np.ndarray
+) -> float:
     """Evaluate rows ``start:stop`` of ``ops`` at time ``t`` using ``stack`` as scratch."""
     sp = 0
     for r in range(start, stop):
@@ -127,7 +141,7 @@ def eval_program(ops, consts, start, stop, t, stack):
             elif code == 5:
                 stack[sp - 1] = a / b
             else:
-                stack[sp - 1] = a ** b
+                stack[sp - 1] = a**b
         else:
             a = stack[sp - 1]
             if code == 7:
@@ -153,7 +167,7 @@ def eval_program(ops, consts, start, stop, t, stack):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def eval_on_grid(ops, consts, ts):
+def eval_on_grid(ops: np.ndarray, consts: np.ndarray, ts: np.ndarray) -> np.ndarray:
     """Values of one compiled expression at every time of ``ts`` (a float64 array)."""
     stack = np.empty(STACK)
     out = np.empty(ts.shape[0])
@@ -162,8 +176,9 @@ def eval_on_grid(ops, consts, ts):
     return out
 
 
-def pack_schedules(items: list[tuple[int, np.ndarray, np.ndarray]]
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def pack_schedules(
+    items: list[tuple[int, np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Concatenate programs for several parameters.
 
     Parameters
@@ -191,5 +206,9 @@ def pack_schedules(items: list[tuple[int, np.ndarray, np.ndarray]]
         bounds.append(bounds[-1] + ops.shape[0])
     ops_arr = np.concatenate(all_ops) if all_ops else np.zeros((0, 2), dtype=np.int64)
     consts_arr = np.concatenate(all_consts) if all_consts else np.zeros(0)
-    return (index, np.asarray(bounds, dtype=np.int64), np.ascontiguousarray(ops_arr,
-            dtype=np.int64), np.ascontiguousarray(consts_arr, dtype=np.float64))
+    return (
+        index,
+        np.asarray(bounds, dtype=np.int64),
+        np.ascontiguousarray(ops_arr, dtype=np.int64),
+        np.ascontiguousarray(consts_arr, dtype=np.float64),
+    )

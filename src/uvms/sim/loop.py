@@ -33,11 +33,16 @@ identity parts costs nothing; the flags are compile-time constants.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.sim.expr import eval_program
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 # -- stage bindings (set by uvms.sim.compose before the first call) ------------------
 #: Whether the controller needs its nominal model ``M̂(q)``, ``n̂(q, q̇)`` every sample.
@@ -49,30 +54,71 @@ TUNER_FEATURES = 1
 #: Whether every coordinate's kernel reads the same data (a kernel without state): a
 #: constant index into the tuple of kernel data is cheaper than a variable one.
 TUNER_SHARED = True
-reference_eval = None
-sensor_measure = None
-tuner_features = None
-tuner_kernel = None
-controller_step = None
-actuator_output = None
-actuator_commit = None
-environment_force = None
-forward_dynamics = None
-mass_matrix = None
-coriolis = None
-drag = None
-restoring = None
+if TYPE_CHECKING:  # module-level numba.njit functions once bound (signatures above)
+    reference_eval: Callable[..., None]
+    sensor_measure: Callable[..., None]
+    tuner_features: Callable[..., None]
+    tuner_kernel: Callable[..., float]
+    controller_step: Callable[..., None]
+    actuator_output: Callable[..., None]
+    actuator_commit: Callable[..., None]
+    environment_force: Callable[..., None]
+    forward_dynamics: Callable[..., None]
+    mass_matrix: Callable[..., None]
+    coriolis: Callable[..., None]
+    drag: Callable[..., None]
+    restoring: Callable[..., None]
+else:
+    reference_eval = None
+    sensor_measure = None
+    tuner_features = None
+    tuner_kernel = None
+    controller_step = None
+    actuator_output = None
+    actuator_commit = None
+    environment_force = None
+    forward_dynamics = None
+    mass_matrix = None
+    coriolis = None
+    drag = None
+    restoring = None
 
 #: Names a combination must bind (:mod:`uvms.sim.compose` checks them).
-STAGES = ("reference_eval", "sensor_measure", "tuner_features", "tuner_kernel",
-          "controller_step", "actuator_output", "actuator_commit", "environment_force",
-          "forward_dynamics", "mass_matrix", "coriolis", "drag",
-          "restoring")
+STAGES = (
+    "reference_eval",
+    "sensor_measure",
+    "tuner_features",
+    "tuner_kernel",
+    "controller_step",
+    "actuator_output",
+    "actuator_commit",
+    "environment_force",
+    "forward_dynamics",
+    "mass_matrix",
+    "coriolis",
+    "drag",
+    "restoring",
+)
 FLAGS = ("NEEDS_MODEL", "HAS_TUNER", "TUNER_FEATURES", "TUNER_SHARED")
 
 
+# the cached code of this module's functions contains the functions they call from these
+numba_cache_depends_on(__file__, ("uvms.sim.expr",))
+
+
 @nb.njit(cache=True)
-def accel(t, s, q, qd, tau, plant, actuator, environment, taue, out):
+def accel(
+    t: float,
+    s: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
+    plant: tuple[tuple[np.ndarray, ...], np.ndarray],
+    actuator: tuple[tuple[np.ndarray, ...], np.ndarray],
+    environment: tuple[tuple[np.ndarray, ...], np.ndarray],
+    taue: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """Plant acceleration at time ``t`` (``s`` into the period) with ``tau`` commanded.
 
     The same stages as each RK4 stage of :func:`run_chunk`; used from Python by the
@@ -88,7 +134,7 @@ def accel(t, s, q, qd, tau, plant, actuator, environment, taue, out):
         Commanded torque, held over the period.
     plant, actuator, environment : tuple
         ``(params, state)`` of each part; the plant's params are ``(p, schedule
-        index, bounds, ops, constants, scratch stack)`` (:mod:`uvms.sim.expr`).
+        index, bounds, ops, constants, scratch stack)`` (``uvms.sim.expr``).
     taue : ndarray (n,)
         Scratch: the torque acting on the plant.
     out : ndarray (n,)
@@ -103,8 +149,22 @@ def accel(t, s, q, qd, tau, plant, actuator, environment, taue, out):
 
 
 @nb.njit(cache=True)
-def run_chunk(k0, k1, clock, x, plant, p_nom, reference, sensor, tuner, controller,
-              actuator, environment, rec, status):
+def run_chunk(
+    k0: int,
+    k1: int,
+    clock: tuple[int, float, int, int, float],
+    x: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    plant: tuple[tuple[np.ndarray, ...], np.ndarray],
+    p_nom: np.ndarray,
+    reference: tuple[tuple[np.ndarray, ...], np.ndarray],
+    sensor: tuple[tuple[np.ndarray, ...], np.ndarray],
+    tuner: tuple[tuple[np.ndarray, ...], np.ndarray, tuple[Any, ...]],
+    controller: tuple[tuple[np.ndarray, ...], np.ndarray],
+    actuator: tuple[tuple[np.ndarray, ...], np.ndarray],
+    environment: tuple[tuple[np.ndarray, ...], np.ndarray],
+    rec: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    status: np.ndarray,
+) -> int:
     """Advance the closed loop over control samples ``k0 <= k < k1``.
 
     Parameters

@@ -48,9 +48,11 @@ class Plant(Part):
         programs = []
         for name, text in dict(self.schedules).items():
             if name not in self.model.param_names:
-                raise ConfigError(f"plant.schedule.{name}",
-                                  "is not a runtime parameter of the model",
-                                  ", ".join(self.model.param_names))
+                raise ConfigError(
+                    f"plant.schedule.{name}",
+                    "is not a runtime parameter of the model",
+                    ", ".join(self.model.param_names),
+                )
             ops, consts = compile_expression(text, f"plant.schedule.{name}")
             programs.append((self.model.param_index(name), ops, consts))
         object.__setattr__(self, "_programs", tuple(programs))
@@ -77,7 +79,8 @@ class Plant(Part):
             Naming ``plant.schedule.<name>``, the value and the time.
         """
         key = (float(duration), float(L), int(substeps))
-        if not self._programs or key in self._checked:  # type: ignore[attr-defined]
+        # _programs, _checked: set by __post_init__ on the frozen instance (the set hides Part._checked)
+        if not self._programs or key in self._checked:  # type: ignore[attr-defined, operator]
             return
         nsteps = int(round(duration / L))
         h = L / substeps
@@ -88,15 +91,14 @@ class Plant(Part):
             ts = np.linspace(0.0, nsteps * L, MAX_GRID)
         entry = entry_of(self.model)
         names = self.model.param_names
-        for index, ops, consts in self._programs:  # type: ignore[attr-defined]
+        for index, ops, consts in self._programs:  # type: ignore[attr-defined]  # see check_schedules
             name = names[index]
             values = eval_on_grid(ops, consts, ts)
             bad = ~np.isfinite(values)
             field = f"plant.schedule.{name}"
             if np.any(bad):
                 i = int(np.argmax(bad))
-                raise ConfigError(field, f"is {values[i]} at t = {ts[i]:g} s",
-                                  "finite values over the run")
+                raise ConfigError(field, f"is {values[i]} at t = {ts[i]:g} s", "finite values over the run")
             for i in (int(np.argmin(values)), int(np.argmax(values))):
                 try:
                     if entry is not None:
@@ -104,9 +106,8 @@ class Plant(Part):
                     elif values[i] < 0.0:
                         raise ConfigError(field, f"is {values[i]:g}", "[0, inf)")
                 except ConfigError as exc:
-                    raise ConfigError(field, f"{exc.problem} at t = {ts[i]:g} s",
-                                      exc.allowed) from None
-        self._checked.add(key)  # type: ignore[attr-defined]
+                    raise ConfigError(field, f"{exc.problem} at t = {ts[i]:g} s", exc.allowed) from None
+        self._checked.add(key)  # type: ignore[attr-defined]  # see above
 
     @property
     def n(self) -> int:
@@ -119,7 +120,7 @@ class Plant(Part):
         return tuple(self.model.names)
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
-        """``(p, schedule index, bounds, ops, constants, scratch stack)`` (:mod:`uvms.sim.expr`)."""
+        """``(p, schedule index, bounds, ops, constants, scratch stack)`` (``uvms.sim.expr``)."""
         sidx, sb, sops, sconst = pack_schedules(list(self._programs))  # type: ignore[attr-defined]
         p_work = np.array(self.model.p, dtype=np.float64)
         return (p_work, sidx, sb, sops, sconst, np.empty(STACK))
@@ -127,9 +128,13 @@ class Plant(Part):
     def functions(self) -> dict[str, Callable[..., Any]]:
         """The model's kernels (the loop itself evaluates the schedules packed by :meth:`pack`)."""
         k = self.model.kernels
-        return {"forward_dynamics": k.forward_dynamics,
-                "mass_matrix": k.mass_matrix, "coriolis": k.coriolis, "drag": k.drag,
-                "restoring": k.restoring}
+        return {
+            "forward_dynamics": k.forward_dynamics,
+            "mass_matrix": k.mass_matrix,
+            "coriolis": k.coriolis,
+            "drag": k.drag,
+            "restoring": k.restoring,
+        }
 
     def nominal_parameters(self, kind: str) -> np.ndarray:
         """Parameter vector of a controller's nominal model (schedules not applied).
@@ -138,7 +143,7 @@ class Plant(Part):
         ----------
         kind : {"full", "rigid"}
             ``"rigid"`` zeroes added mass, drag and buoyancy as the model's registry
-            entry says (:attr:`uvms.model.ModelEntry.rigid_zero`).
+            entry says (``uvms.model.ModelEntry.rigid_zero``).
 
         Returns
         -------
@@ -148,8 +153,11 @@ class Plant(Part):
         if entry is not None:
             return entry.nominal_parameters(self.model, kind)
         if kind != "full":  # a model outside the registry has no rigid-body variant
-            raise ConfigError("controller.model", f"nominal model {kind!r} needs a plant "
-                              "registered in uvms.model.MODELS", "'full'")
+            raise ConfigError(
+                "controller.model",
+                f"nominal model {kind!r} needs a plant registered in uvms.model.MODELS",
+                "'full'",
+            )
         return np.array(self.model.p, dtype=np.float64)
 
     @classmethod

@@ -18,32 +18,51 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.errors import ConfigError
 from uvms.parts import BuildContext, Part, PerDof, Registry
 from uvms.validation import Range
 
-__all__ = ["REFERENCES", "PAPER_REFERENCE", "ComponentsReference", "PaperReference",
-           "RowsReference", "reference_eval", "reference_rows"]
+__all__ = [
+    "REFERENCES",
+    "PAPER_REFERENCE",
+    "ComponentsReference",
+    "PaperReference",
+    "RowsReference",
+    "reference_eval",
+    "reference_rows",
+]
 
 #: Registry of ``reference.type`` names.
-REFERENCES: Registry = Registry("reference", "reference.type")
+REFERENCES: Registry[type[_Rows]] = Registry("reference", "reference.type")
 
 #: The paper's references (Eq. 33, READING.md §2) per coordinate name, rows (c, A, ω, ϕ, B, T).
 PAPER_REFERENCE = {
-    "x": (0.0, 1.0, 1.0, 0.0, 0.0, 0.0),             # x_d = sin t
-    "z": (0.0, 1.0, 1.0, math.pi / 2, 0.0, 0.0),     # z_d = cos t
-    "pitch": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),     # θ_d = π (1 − e^(−t/2))
-    "joint": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),     # φ_d = π (1 − e^(−t/2))
+    "x": (0.0, 1.0, 1.0, 0.0, 0.0, 0.0),  # x_d = sin t
+    "z": (0.0, 1.0, 1.0, math.pi / 2, 0.0, 0.0),  # z_d = cos t
+    "pitch": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),  # θ_d = π (1 − e^(−t/2))
+    "joint": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),  # φ_d = π (1 − e^(−t/2))
     "q2": (0.0, 0.0, 0.0, 0.0, math.pi, 2.0),
 }
-COMPONENTS = {"offset": 0.0, "amplitude": 0.0, "omega": 0.0, "phase": 0.0, "rise": 0.0,
-              "rise_time": 0.0}
-COMPONENT_UNITS = {"offset": "m or rad", "amplitude": "m or rad", "omega": "rad/s",
-                   "phase": "rad", "rise": "m or rad", "rise_time": "s (<= 0: no rise)"}
+COMPONENTS = {"offset": 0.0, "amplitude": 0.0, "omega": 0.0, "phase": 0.0, "rise": 0.0, "rise_time": 0.0}
+COMPONENT_UNITS = {
+    "offset": "m or rad",
+    "amplitude": "m or rad",
+    "omega": "rad/s",
+    "phase": "rad",
+    "rise": "m or rad",
+    "rise_time": "s (<= 0: no rise)",
+}
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True, inline="always")
-def reference_eval(rp, t, qr, qdr, qddr):
+def reference_eval(
+    rp: tuple[np.ndarray, ...], t: float, qr: np.ndarray, qdr: np.ndarray, qddr: np.ndarray
+) -> None:
     """Write ``q_d(t) = c + A sin(ωt + ϕ) + B (1 − e^(−t/T))`` and its derivatives.
 
     ``rp[0]`` has one row per coordinate: ``(c, A, ω, ϕ, B, T)``; ``T <= 0`` drops
@@ -119,7 +138,8 @@ class ComponentsReference(_Rows):
 
     type_name: ClassVar[str] = "components"
     per_dof: ClassVar[dict[str, PerDof]] = {
-        k: PerDof(k, v, Range(unit=COMPONENT_UNITS[k])) for k, v in COMPONENTS.items()}
+        k: PerDof(k, v, Range(unit=COMPONENT_UNITS[k])) for k, v in COMPONENTS.items()
+    }
 
     offset: tuple[float, ...] = ()
     amplitude: tuple[float, ...] = ()
@@ -146,7 +166,7 @@ class RowsReference(_Rows):
     Parameters
     ----------
     table : array_like
-        The rows (see :func:`reference_eval`).
+        The rows (see ``reference_eval``).
     """
 
     type_name: ClassVar[str] = "rows"

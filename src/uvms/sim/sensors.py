@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
+from uvms.cache import numba_cache_depends_on
 from uvms.parts import BuildContext, Part, PerDof, Registry
 from uvms.validation import Range
 
@@ -23,6 +24,7 @@ from uvms.validation import Range
 STD = Range(low=0.0, unit="m or rad (per second for qd)")
 
 __all__ = ["Sensor", "SENSORS", "ExactSensor", "GaussianNoise", "exact_measure", "noisy_measure"]
+
 
 class Sensor(Part):
     """Base class of the sensor parts: ``measure`` is the compiled ``sensor_measure``."""
@@ -32,11 +34,24 @@ class Sensor(Part):
 
 
 #: Registry of ``noise.type`` names.
-SENSORS: Registry = Registry("sensor", "noise.type")
+SENSORS: Registry[type[Sensor]] = Registry("sensor", "noise.type")
+
+
+# the cached code of this module's functions is kept in the uvms cache, named by content
+numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True, inline="always")
-def exact_measure(sp, ss, k, t, q, qd, qm, qdm):
+def exact_measure(
+    sp: tuple[np.ndarray, ...],
+    ss: np.ndarray,
+    k: int,
+    t: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qm: np.ndarray,
+    qdm: np.ndarray,
+) -> None:
     """``q_m = q``, ``q̇_m = q̇``."""
     for i in range(q.shape[0]):
         qm[i] = q[i]
@@ -44,7 +59,16 @@ def exact_measure(sp, ss, k, t, q, qd, qm, qdm):
 
 
 @nb.njit(cache=True, inline="always")
-def noisy_measure(sp, ss, k, t, q, qd, qm, qdm):
+def noisy_measure(
+    sp: tuple[np.ndarray, ...],
+    ss: np.ndarray,
+    k: int,
+    t: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qm: np.ndarray,
+    qdm: np.ndarray,
+) -> None:
     """``q_m = q + w_k``, ``q̇_m = q̇ + v_k`` with the pre-drawn noise row ``k`` of ``sp[0]``."""
     noise = sp[0]
     n = q.shape[0]
@@ -80,8 +104,10 @@ class GaussianNoise(Sensor):
     """
 
     type_name: ClassVar[str] = "gaussian"
-    per_dof: ClassVar[dict[str, PerDof]] = {"q_std": PerDof("q_std", 0.0, STD),
-                                            "qd_std": PerDof("qd_std", 0.0, STD)}
+    per_dof: ClassVar[dict[str, PerDof]] = {
+        "q_std": PerDof("q_std", 0.0, STD),
+        "qd_std": PerDof("qd_std", 0.0, STD),
+    }
 
     measure: ClassVar[Any] = noisy_measure
     #: Draws one noise row per control period before the run (counted in the run's memory).

@@ -5,7 +5,7 @@ simulator owns time: it fixes the control period ``L`` from the controller,
 the number of periods ``N = round(duration / L)``, the RK4 sub-steps and the
 recording rate (:class:`SimOptions`), packs every part for the run, binds the
 parts' compiled functions to the loop (:mod:`uvms.sim.compose`) and runs it
-(:mod:`uvms.sim.loop`, whose docstring gives the timeline of one period).
+(``uvms.sim.loop``, whose docstring gives the timeline of one period).
 
 With ``integrator = "adaptive"`` the controller side runs in the same compiled
 loop one sample at a time and the plant is integrated over each held period by
@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,8 +33,10 @@ from uvms.sim.references import PaperReference, RowsReference
 from uvms.sim.sensors import ExactSensor
 from uvms.validation import POSITIVE, Range, Spec
 
-__all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size",
-           "simulate"]
+if TYPE_CHECKING:
+    from uvms.control.tuner import FuzzyGainTuner
+
+__all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size", "simulate"]
 
 INTEGRATORS = ("rk4", "adaptive")
 
@@ -44,8 +46,7 @@ MAX_PERIODS = 10**9
 MAX_RUN_BYTES = 2 * 1024**3
 
 
-def check_run_size(n: int, L: float, duration: float, record_every: int,
-                   noisy: bool = False) -> int:
+def check_run_size(n: int, L: float, duration: float, record_every: int, noisy: bool = False) -> int:
     """Refuse a run whose periods or records exceed the documented limits; return its periods.
 
     Parameters
@@ -73,18 +74,22 @@ def check_run_size(n: int, L: float, duration: float, record_every: int,
     """
     periods = duration / L
     if not periods < MAX_PERIODS + 0.5:
-        raise ConfigError("duration", f"{duration:g} s at controller.L = {L:g} s is {periods:.3g} "
-                          f"control periods", f"at most {MAX_PERIODS:.0e} periods: a shorter "
-                          "duration or a longer controller.L")
+        raise ConfigError(
+            "duration",
+            f"{duration:g} s at controller.L = {L:g} s is {periods:.3g} control periods",
+            f"at most {MAX_PERIODS:.0e} periods: a shorter duration or a longer controller.L",
+        )
     nsteps = int(round(periods))
     records = nsteps // record_every + 1
     need = records * 8 * (1 + 6 * n) + (8 * 2 * n * (nsteps + 1) if noisy else 0)
     if need > MAX_RUN_BYTES:
         gib = need / 1024**3
-        raise ConfigError("duration", f"the run would hold {records} records of {n} coordinates"
-                          f"{' and its noise draws' if noisy else ''} ({gib:.1f} GiB)",
-                          f"at most {MAX_RUN_BYTES / 1024**3:g} GiB: raise sim.record_every or "
-                          "shorten the duration")
+        raise ConfigError(
+            "duration",
+            f"the run would hold {records} records of {n} coordinates"
+            f"{' and its noise draws' if noisy else ''} ({gib:.1f} GiB)",
+            f"at most {MAX_RUN_BYTES / 1024**3:g} GiB: raise sim.record_every or shorten the duration",
+        )
     return nsteps
 
 
@@ -124,17 +129,18 @@ class Result:
     qd_ref: np.ndarray
     tau: np.ndarray
     k_fuzz: np.ndarray
-    metrics: dict
+    metrics: dict[str, Any]
     diverged: bool
     diverged_at: float | None
     message: str
-    scenario: dict
+    scenario: dict[str, Any]
     elapsed: float
 
     @property
     def e(self) -> np.ndarray:
         """Tracking error ``q_d − q`` (Eq. 19), shape (K, n)."""
-        return self.q_ref - self.q
+        e: np.ndarray = self.q_ref - self.q
+        return e
 
     def flat_metrics(self) -> dict[str, float | bool | None]:
         """Metrics as one flat dict, ``{"rmse_x": ..., "diverged": ...}`` (for sweeps).
@@ -150,26 +156,43 @@ class Result:
 SEED = Range(kind="int", low=0, high=2**63 - 1, why="a seed of numpy's Generator (int64)")
 #: The keys of a scenario's ``[sim]`` table: what :class:`SimOptions` checks them with.
 SIM_SPECS: dict[str, Spec] = {
-    "substeps": Spec("number", Range(kind="int", low=1, high=1000),
-                     default=4, doc="RK4 steps per control period"),
-    "record_every": Spec("number", Range(kind="int", low=1, high=MAX_PERIODS,
-                                         why="no run has more periods (int64 in the loop)"),
-                         default=1, doc="record one control sample in record_every"),
-    "integrator": Spec("choice", choices=INTEGRATORS, default="rk4",
-                       doc="fixed-step RK4, or DOP853 over each held period"),
-    "rtol": Spec("number", Range(low=0.0, low_open=True, high=1.0),
-                 default=1e-10, doc="relative tolerance (adaptive)"),
-    "atol": Spec("number", Range(low=0.0, low_open=True),
-                 default=1e-12, doc="absolute tolerance (adaptive)"),
-    "divergence_bound": Spec("number", Range(low=0.0, low_open=True, unit="m or rad"),
-                             default=1000.0, doc="|q_i| beyond this is divergence"),
+    "substeps": Spec(
+        "number", Range(kind="int", low=1, high=1000), default=4, doc="RK4 steps per control period"
+    ),
+    "record_every": Spec(
+        "number",
+        Range(kind="int", low=1, high=MAX_PERIODS, why="no run has more periods (int64 in the loop)"),
+        default=1,
+        doc="record one control sample in record_every",
+    ),
+    "integrator": Spec(
+        "choice", choices=INTEGRATORS, default="rk4", doc="fixed-step RK4, or DOP853 over each held period"
+    ),
+    "rtol": Spec(
+        "number", Range(low=0.0, low_open=True, high=1.0), default=1e-10, doc="relative tolerance (adaptive)"
+    ),
+    "atol": Spec("number", Range(low=0.0, low_open=True), default=1e-12, doc="absolute tolerance (adaptive)"),
+    "divergence_bound": Spec(
+        "number",
+        Range(low=0.0, low_open=True, unit="m or rad"),
+        default=1000.0,
+        doc="|q_i| beyond this is divergence",
+    ),
 }
 #: The keys of a scenario's ``[metrics]`` table.
 METRIC_SPECS: dict[str, Spec] = {
-    "transient": Spec("number", Range(low=0.0, unit="s", why="beyond the duration: no after-transient metrics"),
-                      default=5.0, doc="start of the after-transient metrics"),
-    "settling_band": Spec("per_dof", POSITIVE, default=0.02,
-                          doc="band of the settling time (fraction of the largest error)"),
+    "transient": Spec(
+        "number",
+        Range(low=0.0, unit="s", why="beyond the duration: no after-transient metrics"),
+        default=5.0,
+        doc="start of the after-transient metrics",
+    ),
+    "settling_band": Spec(
+        "per_dof",
+        POSITIVE,
+        default=0.02,
+        doc="band of the settling time: |e| within it, in the coordinate's unit (m or rad)",
+    ),
 }
 
 
@@ -192,7 +215,7 @@ class SimOptions:
     transient : float
         Start of the "after transient" metrics [s].
     settling_band : float or tuple of float
-        Band of the settling time (fraction of the largest error).
+        Band of the settling time: ``|e|`` stays within it, in the coordinate's unit (m or rad).
     seed : int
         Seed of the run's random draws (sensor noise).
     """
@@ -212,8 +235,7 @@ class SimOptions:
         set_ = object.__setattr__
         for key, spec in SIM_SPECS.items():
             set_(self, key, spec.check(f"sim.{key}", getattr(self, key)))
-        set_(self, "transient", METRIC_SPECS["transient"].check("metrics.transient",
-                                                                self.transient))
+        set_(self, "transient", METRIC_SPECS["transient"].check("metrics.transient", self.transient))
         set_(self, "seed", SEED.check("seed", self.seed))
 
 
@@ -229,8 +251,8 @@ class ClosedLoop:
         The discrete controller; its period ``L`` is the loop's.
     reference : Part or array (n, 6)
         Default: the paper's references; an array gives the rows of
-        :func:`uvms.sim.references.reference_eval`.
-    tuner : Part, optional
+        ``uvms.sim.references.reference_eval``.
+    tuner : FuzzyGainTuner, optional
         Computes the controller's gains each sample (the controller must be tunable).
     sensor : Part
         Default: exact measurement.
@@ -243,7 +265,7 @@ class ClosedLoop:
     plant: Any
     controller: Controller
     reference: Any = None
-    tuner: Part | None = None
+    tuner: FuzzyGainTuner | None = None
     sensor: Part = dataclasses.field(default_factory=ExactSensor)
     actuator: Part = dataclasses.field(default_factory=IdealActuator)
     environment: Any = dataclasses.field(default_factory=NoEnvironment)
@@ -262,14 +284,15 @@ class ClosedLoop:
             rows = np.asarray(self.environment, dtype=float)
             if rows.ndim != 2 or rows.shape[1] != 3:
                 raise ConfigError("disturbance", f"must have shape (n, 3), got {rows.shape}")
-            set_(self, "environment", SineDisturbance(tuple(rows[:, 0]), tuple(rows[:, 1]),
-                                                      tuple(rows[:, 2])))
+            set_(
+                self, "environment", SineDisturbance(tuple(rows[:, 0]), tuple(rows[:, 1]), tuple(rows[:, 2]))
+            )
         if not isinstance(self.controller, Controller):
-            raise ConfigError("controller", f"must be a Controller, got "
-                              f"{type(self.controller).__name__}")
+            raise ConfigError("controller", f"must be a Controller, got {type(self.controller).__name__}")
         if self.tuner is not None and not self.controller.tunable:
-            raise ConfigError("controller.tuner", f"controller {self.controller.type_name!r} "
-                              "has no gains to tune")
+            raise ConfigError(
+                "controller.tuner", f"controller {self.controller.type_name!r} has no gains to tune"
+            )
         for kind in ("reference", "sensor", "actuator", "environment"):
             part = getattr(self, kind)
             if getattr(part, "kind", None) != kind:
@@ -280,7 +303,8 @@ class ClosedLoop:
     @property
     def n(self) -> int:
         """Number of generalized coordinates."""
-        return self.plant.n
+        n: int = self.plant.n
+        return n
 
     def functions(self) -> dict[str, Callable[..., Any]]:
         """Every stage of the loop bound to this combination's compiled functions.
@@ -289,10 +313,16 @@ class ClosedLoop:
         -------
         dict of str to numba dispatcher
         """
-        fns: dict[str, Callable[..., Any]] = {"tuner_features": no_features,
-                                              "tuner_kernel": no_kernel}
-        for part in (self.plant, self.reference, self.sensor, self.tuner, self.controller,
-                     self.actuator, self.environment):
+        fns: dict[str, Callable[..., Any]] = {"tuner_features": no_features, "tuner_kernel": no_kernel}
+        for part in (
+            self.plant,
+            self.reference,
+            self.sensor,
+            self.tuner,
+            self.controller,
+            self.actuator,
+            self.environment,
+        ):
             if part is not None:
                 fns.update(part.functions())
         return fns
@@ -304,10 +334,12 @@ class ClosedLoop:
         -------
         dict
         """
-        return {"NEEDS_MODEL": bool(self.controller.needs_model),
-                "HAS_TUNER": self.tuner is not None,
-                "TUNER_FEATURES": int(getattr(self.tuner, "features", 1)),
-                "TUNER_SHARED": self.tuner is None or not self.tuner.kernel_state}
+        return {
+            "NEEDS_MODEL": bool(self.controller.needs_model),
+            "HAS_TUNER": self.tuner is not None,
+            "TUNER_FEATURES": int(getattr(self.tuner, "features", 1)),
+            "TUNER_SHARED": self.tuner is None or not self.tuner.kernel_state,
+        }
 
     def compiled(self) -> Any:
         """The bound loop module (compiled on its first call, then cached on disk).
@@ -323,10 +355,16 @@ def _state(part: Part, ctx: BuildContext) -> tuple[tuple[np.ndarray, ...], np.nd
     return part.pack(ctx), part.initial_state(ctx)
 
 
-def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None = None,
-             qd0: Sequence[float] | None = None, options: SimOptions | None = None,
-             progress: Callable[[int, int], None] | None = None,
-             scenario: dict | None = None) -> Result:
+def simulate(
+    system: ClosedLoop,
+    duration: float,
+    *,
+    q0: Sequence[float] | None = None,
+    qd0: Sequence[float] | None = None,
+    options: SimOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    scenario: dict[str, Any] | None = None,
+) -> Result:
     """Simulate a closed loop for ``duration`` seconds.
 
     Parameters
@@ -352,13 +390,13 @@ def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None 
     opt = options or SimOptions()
     n = system.n
     L = float(system.controller.L)
-    nsteps = check_run_size(n, L, float(duration), int(opt.record_every),
-                            noisy=getattr(system.sensor, "draws_noise", False))
+    nsteps = check_run_size(
+        n, L, float(duration), int(opt.record_every), noisy=getattr(system.sensor, "draws_noise", False)
+    )
     if nsteps < 1:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)")
     system.plant.check_schedules(float(duration), L, int(opt.substeps))
-    ctx = BuildContext(n=n, names=tuple(system.plant.names), L=L, nsteps=nsteps,
-                       seed=int(opt.seed))
+    ctx = BuildContext(n=n, names=tuple(system.plant.names), L=L, nsteps=nsteps, seed=int(opt.seed))
     q = np.zeros(n) if q0 is None else np.array(q0, dtype=np.float64)
     qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=np.float64)
     if q.shape != (n,) or qd.shape != (n,):
@@ -366,14 +404,18 @@ def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None 
     plant = _state(system.plant, ctx)
     p_nom = system.plant.nominal_parameters(system.controller.nominal)
     controller = _state(system.controller, ctx)
+    tuner: tuple[tuple[np.ndarray, ...], np.ndarray, tuple[Any, ...]]
     if system.tuner is not None:
         tp, ts = _state(system.tuner, ctx)
         tuner = (tp, ts, system.tuner.kernel_data(ctx))
     else:
         tuner = ((np.zeros(1),), np.zeros(1), (np.zeros(1),) * n)
-    parts = dict(reference=_state(system.reference, ctx), sensor=_state(system.sensor, ctx),
-                 actuator=_state(system.actuator, ctx),
-                 environment=_state(system.environment, ctx))
+    parts = dict(
+        reference=_state(system.reference, ctx),
+        sensor=_state(system.sensor, ctx),
+        actuator=_state(system.actuator, ctx),
+        environment=_state(system.environment, ctx),
+    )
     K = nsteps // opt.record_every + 1
     rec = tuple(np.full((K, n), np.nan) if i else np.full(K, np.nan) for i in range(7))
     tau = np.zeros(n)
@@ -386,9 +428,24 @@ def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None 
 
     def chunk(k0: int, k1: int, last: int, substeps: int) -> int:
         clock = (last, L, substeps, int(opt.record_every), bound)
-        return int(mod.run_chunk(k0, k1, clock, x, plant, p_nom, parts["reference"],
-                                 parts["sensor"], tuner, controller, parts["actuator"],
-                                 parts["environment"], rec, status))
+        return int(
+            mod.run_chunk(
+                k0,
+                k1,
+                clock,
+                x,
+                plant,
+                p_nom,
+                parts["reference"],
+                parts["sensor"],
+                tuner,
+                controller,
+                parts["actuator"],
+                parts["environment"],
+                rec,
+                status,
+            )
+        )
 
     # An empty call resolves the argument types and loads the compiled code (from
     # Numba's cache in a fresh process) before the clock starts: `elapsed` is the loop.
@@ -421,19 +478,49 @@ def simulate(system: ClosedLoop, duration: float, *, q0: Sequence[float] | None 
     out = [r[:kept].copy() for r in rec[1:]]
     names = tuple(system.plant.names)
     band = opt.settling_band
-    metrics = compute_metrics(t_rec, out[0], out[2], out[4], names, transient=opt.transient,
-                              period=L * opt.record_every,
-                              band=list(band) if isinstance(band, tuple) else band,
-                              diverged=diverged, diverged_at=diverged_at)
-    return Result(names=names, t=t_rec, q=out[0], qd=out[1], q_ref=out[2], qd_ref=out[3],
-                  tau=out[4], k_fuzz=out[5], metrics=metrics, diverged=diverged,
-                  diverged_at=diverged_at, message=message, scenario=dict(scenario or {}),
-                  elapsed=elapsed)
+    metrics = compute_metrics(
+        t_rec,
+        out[0],
+        out[2],
+        out[4],
+        names,
+        transient=opt.transient,
+        period=L * opt.record_every,
+        band=list(band) if isinstance(band, tuple) else band,
+        diverged=diverged,
+        diverged_at=diverged_at,
+    )
+    return Result(
+        names=names,
+        t=t_rec,
+        q=out[0],
+        qd=out[1],
+        q_ref=out[2],
+        qd_ref=out[3],
+        tau=out[4],
+        k_fuzz=out[5],
+        metrics=metrics,
+        diverged=diverged,
+        diverged_at=diverged_at,
+        message=message,
+        scenario=dict(scenario or {}),
+        elapsed=elapsed,
+    )
 
 
-def _adaptive(mod: Any, chunk: Callable[[int, int, int, int], int], nsteps: int, L: float,
-              x: tuple, plant: tuple, parts: dict, status: np.ndarray, bound: float,
-              opt: SimOptions, progress: Callable[[int, int], None] | None) -> int:
+def _adaptive(
+    mod: Any,
+    chunk: Callable[[int, int, int, int], int],
+    nsteps: int,
+    L: float,
+    x: tuple[np.ndarray, ...],
+    plant: tuple[tuple[np.ndarray, ...], np.ndarray],
+    parts: dict[str, tuple[tuple[np.ndarray, ...], np.ndarray]],
+    status: np.ndarray,
+    bound: float,
+    opt: SimOptions,
+    progress: Callable[[int, int], None] | None,
+) -> int:
     """Verification path: the controller side in the compiled loop, the plant by solve_ivp."""
     from scipy.integrate import solve_ivp
 
@@ -445,8 +532,7 @@ def _adaptive(mod: Any, chunk: Callable[[int, int, int, int], int], nsteps: int,
     t_start = [0.0]
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        mod.accel(t, t - t_start[0], y[:n].copy(), y[n:].copy(), tau, plant, actuator,
-                  environment, taue, acc)
+        mod.accel(t, t - t_start[0], y[:n].copy(), y[n:].copy(), tau, plant, actuator, environment, taue, acc)
         return np.concatenate([y[n:], acc])
 
     for k in range(nsteps + 1):
@@ -459,8 +545,14 @@ def _adaptive(mod: Any, chunk: Callable[[int, int, int, int], int], nsteps: int,
         if k == nsteps:
             break
         t_start[0] = k * L
-        sol = solve_ivp(rhs, (k * L, (k + 1) * L), np.concatenate([qk, qdk]),
-                        method="DOP853", rtol=opt.rtol, atol=opt.atol)
+        sol = solve_ivp(
+            rhs,
+            (k * L, (k + 1) * L),
+            np.concatenate([qk, qdk]),
+            method="DOP853",
+            rtol=opt.rtol,
+            atol=opt.atol,
+        )
         q[:] = sol.y[:n, -1]
         qd[:] = sol.y[n:, -1]
         mod.actuator_commit(actuator[0], actuator[1], tau, L)

@@ -1,17 +1,17 @@
 """Monte Carlo and grid sweeps over scenarios.
 
-A sweep spec (TOML or dict, see :mod:`uvms.sweep.spec`) names a base scenario,
+A sweep spec (TOML or dict, see ``uvms.sweep.spec``) names a base scenario,
 grids and random distributions over any scenario value, and the metrics to keep.
 Each run is ``uvms.run(base, overrides)`` with its own seed derived from the
 spec, so the table is the same bit for bit whatever executor runs it: the
 embedded process pool (every local core, the default) or a Dask cluster.
 Rows stream to a Parquet dataset as runs finish; an interrupted sweep resumes.
 
-- :func:`sweep` — run a sweep, return a :class:`pandas.DataFrame`;
-- :func:`run_sweep` — run a sweep into a folder (``uvms sweep run``);
-- :func:`load_spec` — read and validate a spec without running it;
-- :func:`read_results` — read a sweep folder's table;
-- :func:`make_report` — statistics and plots of a sweep folder (``uvms sweep report``).
+- :func:`~uvms.sweep.sweep` — run a sweep, return a :class:`pandas.DataFrame`;
+- :func:`~uvms.sweep.run_sweep` — run a sweep into a folder (``uvms sweep run``);
+- :func:`~uvms.sweep.load_spec` — read and validate a spec without running it;
+- :func:`~uvms.sweep.read_results` — read a sweep folder's table;
+- :func:`~uvms.sweep.make_report` — statistics and plots of a sweep folder (``uvms sweep report``).
 """
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ soon as the buffer fills, and traces are written as they arrive.
 
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import math
 import os
@@ -97,8 +98,10 @@ class SweepSummary:
     def line(self) -> str:
         """One-line human summary."""
         counts = ", ".join(f"{k} {v}" for k, v in sorted(self.counts.items()))
-        return (f"{self.ran} runs in {self.wall:.1f} s on {self.executor}; table {self.out}: "
-                f"{sum(self.counts.values())}/{self.n_runs} runs ({counts or 'none'})")
+        return (
+            f"{self.ran} runs in {self.wall:.1f} s on {self.executor}; table {self.out}: "
+            f"{sum(self.counts.values())}/{self.n_runs} runs ({counts or 'none'})"
+        )
 
 
 def _auto_batch(probe_seconds: float, n_missing: int, n_workers: int) -> int:
@@ -110,8 +113,9 @@ def _auto_batch(probe_seconds: float, n_missing: int, n_workers: int) -> int:
 class _Driver:
     """State of one sweep execution (see :func:`run_sweep`)."""
 
-    def __init__(self, spec: SweepSpec, store: SweepStore, writer: PartWriter, run_fn: Any,
-                 max_retries: int) -> None:
+    def __init__(
+        self, spec: SweepSpec, store: SweepStore, writer: PartWriter, run_fn: Any, max_retries: int
+    ) -> None:
         self.spec = spec
         self.store = store
         self.writer = writer
@@ -128,7 +132,9 @@ class _Driver:
     def payload(self, plans: list[RunPlan]) -> list[tuple[int, dict[str, Any], bool]]:
         return [(p.run_id, p.overrides, p.run_id in self.traces) for p in plans]
 
-    def accept(self, plans: list[RunPlan], results: list[tuple[dict[str, Any], Any]], completed: bool = True) -> None:
+    def accept(
+        self, plans: list[RunPlan], results: list[tuple[dict[str, Any], Any]], completed: bool = True
+    ) -> None:
         """Merge worker rows with the recorded parameters and buffer them."""
         by_id = {p.run_id: p for p in plans}
         rows = []
@@ -145,8 +151,10 @@ class _Driver:
 
     def error_rows(self, plans: list[RunPlan], message: str, completed: bool = True) -> None:
         """Record runs that could not be computed at all."""
-        rows = [{"run_id": p.run_id, "status": "error", "message": message, "time": math.nan,
-                 "elapsed": math.nan} for p in plans]
+        rows = [
+            {"run_id": p.run_id, "status": "error", "message": message, "time": math.nan, "elapsed": math.nan}
+            for p in plans
+        ]
         self.accept(plans, [(r, None) for r in rows], completed=completed)
 
     def worker_lost(self, plans: list[RunPlan], exc: BaseException, alone: bool) -> None:
@@ -166,8 +174,11 @@ class _Driver:
             charged = self.charged[p.run_id] = self.charged.get(p.run_id, 0) + 1
             if charged > self.max_retries:
                 n = self.failures[p.run_id]
-                self.error_rows([p], f"worker lost in {n} attempts (last: {type(exc).__name__}: {exc})"[:500],
-                                completed=False)
+                self.error_rows(
+                    [p],
+                    f"worker lost in {n} attempts (last: {type(exc).__name__}: {exc})"[:500],
+                    completed=False,
+                )
             else:
                 self.suspects.appendleft(p.run_id)
                 self.retried += 1
@@ -187,8 +198,11 @@ def _probe(driver: _Driver, run_id: int) -> float:
             if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
                 shown = ", ".join(sorted(names)[:40])
                 raise ConfigError(f"metrics[{i}]", f"no metric matches {pattern!r}", shown)
-    kept = {k: v for k, v in row.items()
-            if k in ("run_id", "status", "message", "time", "elapsed") or spec.keeps_metric(k)}
+    kept = {
+        k: v
+        for k, v in row.items()
+        if k in ("run_id", "status", "message", "time", "elapsed") or spec.keeps_metric(k)
+    }
     driver.accept([plan], [(kept, trace)])
     return float(row["time"])
 
@@ -270,20 +284,30 @@ def run_sweep(
     if loader == "auto":
         loader = default_loader() if run_fn is None else None
     spec = load_spec(spec, loader=loader)  # type: ignore[arg-type]
-    for name, value, low, high in (("chunk_rows", chunk_rows, 1, MAX_CHUNK_ROWS),
-                                   ("max_retries", max_retries, 0, MAX_RETRIES)):
+    for name, value, low, high in (
+        ("chunk_rows", chunk_rows, 1, MAX_CHUNK_ROWS),
+        ("max_retries", max_retries, 0, MAX_RETRIES),
+    ):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise ConfigError(name, f"out of range, got {value!r}", f"integer in [{low}, {high}]")
-    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
-                                   or not 1 <= batch_size <= MAX_RUNS):
+    if batch_size is not None and (
+        isinstance(batch_size, bool) or not isinstance(batch_size, int) or not 1 <= batch_size <= MAX_RUNS
+    ):
         raise ConfigError("batch_size", f"out of range, got {batch_size!r}", f"integer in [1, {MAX_RUNS}]")
-    if isinstance(flush_seconds, bool) or not isinstance(flush_seconds, (int, float)) \
-            or not flush_seconds >= 0:  # nan too
-        raise ConfigError("flush_seconds", f"out of range, got {flush_seconds!r}",
-                          "seconds >= 0; inf writes parts by --chunk-rows only")
+    if (
+        isinstance(flush_seconds, bool)
+        or not isinstance(flush_seconds, (int, float))
+        or not flush_seconds >= 0
+    ):  # nan too
+        raise ConfigError(
+            "flush_seconds",
+            f"out of range, got {flush_seconds!r}",
+            "seconds >= 0; inf writes parts by --chunk-rows only",
+        )
     resolve_run_fn(run_fn)  # fail now, in one line, if the name is wrong
-    ex = executor or make_executor(workers=workers, scheduler=scheduler, dask_local=dask_local,
-                                   dask_processes=dask_processes)
+    ex = executor or make_executor(
+        workers=workers, scheduler=scheduler, dask_local=dask_local, dask_processes=dask_processes
+    )
     store = SweepStore(out)
     if store.folder.exists() and not store.folder.is_dir():
         raise ConfigError("--out", f"{out} is a file, not a folder")
@@ -291,19 +315,25 @@ def run_sweep(
     set_aside: list[tuple[Path, Path, str]] = []
     if store.exists():
         if not resume:
-            raise ConfigError("--out", f"{out} already holds a sweep", "--resume to continue it, or a new folder")
+            raise ConfigError(
+                "--out", f"{out} already holds a sweep", "--resume to continue it, or a new folder"
+            )
         manifest = store.manifest()  # FileFormatError for a damaged or foreign manifest
         if manifest["spec_digest"] != digest or manifest["n_runs"] != spec.n_runs:
-            raise ConfigError("--resume", f"the spec differs from the one that started {out}",
-                              "the same spec, or a new folder")
+            raise ConfigError(
+                "--resume",
+                f"the spec differs from the one that started {out}",
+                "the same spec, or a new folder",
+            )
         # Every check has passed: now (and only now) set damaged parts aside, so that
         # their runs count as missing and run again.
         for part, reason in store.damaged_parts(spec.n_runs):
             try:
                 moved = store.set_aside(part)
             except OSError as exc:
-                raise ConfigError("--resume", f"cannot set aside the unreadable part {part}: "
-                                  f"{exc.strerror or exc}") from None
+                raise ConfigError(
+                    "--resume", f"cannot set aside the unreadable part {part}: {exc.strerror or exc}"
+                ) from None
             warn(f"{part}: unreadable part set aside as {moved.name} ({reason})")
             set_aside.append((part, moved, reason))
     elif store.parts():
@@ -313,8 +343,15 @@ def run_sweep(
     done = store.finished_ids()
     grid_cols = [a.column for a in spec.grid]
     try:
-        store.write_manifest(spec.to_dict(), digest, spec.n_runs, spec.param_columns, grid_cols,
-                             complete=False, executor=ex.describe())
+        store.write_manifest(
+            spec.to_dict(),
+            digest,
+            spec.n_runs,
+            spec.param_columns,
+            grid_cols,
+            complete=False,
+            executor=ex.describe(),
+        )
     except OSError as exc:
         raise ConfigError("--out", f"cannot write to {out}: {exc.strerror or exc}") from None
     writer = PartWriter(store, spec.param_columns, chunk_rows=chunk_rows, flush_seconds=flush_seconds)
@@ -331,7 +368,9 @@ def run_sweep(
             ex.configure(run_fn)
             ex.start()
             started = True
-            _drive(driver, ex, iter(missing.tolist()), batch_size, probe_time, progress, int(missing.size) + 1)
+            _drive(
+                driver, ex, iter(missing.tolist()), batch_size, probe_time, progress, int(missing.size) + 1
+            )
         writer.flush()
     except BaseException:
         writer.flush()  # keep every finished run, whatever stopped us
@@ -345,16 +384,39 @@ def run_sweep(
     counts = {str(k): int(v) for k, v in Counter(statuses["status"]).items()}
     complete = len(statuses) == spec.n_runs
     wall = time.perf_counter() - t_start
-    store.write_manifest(spec.to_dict(), digest, spec.n_runs, spec.param_columns, grid_cols,
-                         complete=complete, counts=counts, executor=ex.describe(),
-                         last_wall_seconds=round(wall, 3))
-    return SweepSummary(out=Path(out), n_runs=spec.n_runs, already_done=int(done.size), ran=driver.ran,
-                        counts=counts, wall=wall, executor=ex.describe(), retried=driver.retried,
-                        set_aside=set_aside)
+    store.write_manifest(
+        spec.to_dict(),
+        digest,
+        spec.n_runs,
+        spec.param_columns,
+        grid_cols,
+        complete=complete,
+        counts=counts,
+        executor=ex.describe(),
+        last_wall_seconds=round(wall, 3),
+    )
+    return SweepSummary(
+        out=Path(out),
+        n_runs=spec.n_runs,
+        already_done=int(done.size),
+        ran=driver.ran,
+        counts=counts,
+        wall=wall,
+        executor=ex.describe(),
+        retried=driver.retried,
+        set_aside=set_aside,
+    )
 
 
-def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | None, probe_time: float,
-           progress: bool, total: int) -> None:
+def _drive(
+    driver: _Driver,
+    ex: Any,
+    pending: Iterator[int],
+    fixed_batch: int | None,
+    probe_time: float,
+    progress: bool,
+    total: int,
+) -> None:
     """Keep the executor busy until every pending run has a row.
 
     Without ``fixed_batch``, the batch size follows the mean wall time of the runs
@@ -366,8 +428,15 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | 
     spec = driver.spec
     window = max(2, WINDOW_PER_WORKER * ex.n_workers)
     in_flight: dict[Any, tuple[list[RunPlan], bool]] = {}
-    bar = tqdm(total=total, initial=driver.ran, unit="run", disable=not progress, file=sys.stderr,
-               smoothing=0.1, dynamic_ncols=True)
+    bar = tqdm(
+        total=total,
+        initial=driver.ran,
+        unit="run",
+        disable=not progress,
+        file=sys.stderr,
+        smoothing=0.1,
+        dynamic_ncols=True,
+    )
     exhausted = False
     timed_sum, timed_n = 0.0, 0  # the probe's time may include loading code: not averaged in
     remaining = total
@@ -396,7 +465,9 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | 
                     break
                 plans = [spec.plan(r) for r in ids]
                 try:
-                    fut = ex.submit(execute_batch, driver.run_fn, spec.base, driver.payload(plans), spec.metrics)
+                    fut = ex.submit(
+                        execute_batch, driver.run_fn, spec.base, driver.payload(plans), spec.metrics
+                    )
                 except Exception as exc:
                     if not ex.lost(exc):
                         raise
@@ -442,21 +513,19 @@ def _drive(driver: _Driver, ex: Any, pending: Iterator[int], fixed_batch: int | 
                 # Every future of a broken pool fails; collect them now and start afresh.
                 from concurrent.futures.process import BrokenProcessPool
 
-                for fut, (plans, alone) in in_flight.items():
+                for plans, alone in in_flight.values():
                     lost.append((plans, BrokenProcessPool("a worker process died"), alone))
                 in_flight.clear()
                 ex.restart()
-            for plans, exc, alone in lost:
-                driver.worker_lost(plans, exc, alone)
+            for plans, failure, alone in lost:
+                driver.worker_lost(plans, failure, alone)
             driver.writer.tick()
             bar.update(driver.ran - before)
     finally:
         bar.close()
         for fut in in_flight:
-            try:
+            with contextlib.suppress(Exception):  # best effort on the way out
                 fut.cancel()
-            except Exception:  # pragma: no cover - best effort on the way out
-                pass
 
 
 def sweep(
@@ -470,7 +539,7 @@ def sweep(
     ----------
     spec : str, path, dict or SweepSpec
         The sweep spec: a TOML file or a dict of the same shape (see
-        :mod:`uvms.sweep.spec`).
+        ``uvms.sweep.spec``).
     out : str or path, optional
         Keep the Parquet dataset there (default: a temporary folder, deleted).
     **options

@@ -21,7 +21,7 @@ import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures.process import BrokenProcessPool
-from typing import Any
+from typing import Any, cast
 
 from uvms.errors import ConfigError
 
@@ -38,6 +38,7 @@ def cpu_count() -> int:
 
 #: Most worker processes started on this machine (embedded pool or --dask-local).
 MAX_WORKERS = 1024
+
 
 class LocalExecutor:
     """Process pool on the local machine.
@@ -81,11 +82,13 @@ class LocalExecutor:
         methods = mp.get_all_start_methods()
         ctx = mp.get_context("fork" if "fork" in methods else "spawn")
         self._pool = cf.ProcessPoolExecutor(
-            max_workers=self.n_workers, mp_context=ctx, initializer=init_worker,
+            max_workers=self.n_workers,
+            mp_context=ctx,
+            initializer=init_worker,
             initargs=(self.run_fn,),
         )
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> cf.Future:
+    def submit(self, fn: Callable[..., Any], *args: Any) -> cf.Future[Any]:
         """Submit ``fn(*args)``.
 
         Parameters
@@ -102,7 +105,7 @@ class LocalExecutor:
         assert self._pool is not None
         return self._pool.submit(fn, *args)
 
-    def wait(self, futures: Iterable[cf.Future], timeout: float | None) -> set[cf.Future]:
+    def wait(self, futures: Iterable[cf.Future[Any]], timeout: float | None) -> set[cf.Future[Any]]:
         """Return the futures that are done, waiting at most ``timeout`` s for one.
 
         Parameters
@@ -173,14 +176,21 @@ class DaskExecutor:
 
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, local_workers: int | None = None,
-                 processes: bool = True, connect_timeout: float = 20.0) -> None:
+    def __init__(
+        self,
+        scheduler: str | None = None,
+        local_workers: int | None = None,
+        processes: bool = True,
+        connect_timeout: float = 20.0,
+    ) -> None:
         if scheduler is None and not local_workers:
             raise ConfigError("--dask-local", "give a scheduler address or a worker count >= 1")
         if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
             raise ConfigError("--scheduler", f"bad address {scheduler!r}", "tcp://HOST:PORT")
         if local_workers is not None and not 1 <= int(local_workers) <= MAX_WORKERS:
-            raise ConfigError("--dask-local", f"out of range, got {local_workers}", f"integer in [1, {MAX_WORKERS}]")
+            raise ConfigError(
+                "--dask-local", f"out of range, got {local_workers}", f"integer in [1, {MAX_WORKERS}]"
+            )
         self.scheduler = scheduler
         self.local_workers = local_workers
         self.processes = processes
@@ -208,12 +218,20 @@ class DaskExecutor:
             # loaded, where spawned workers re-import everything and reload it (seconds
             # per worker on a small machine).  Workers Dask restarts later use its default.
             methods = mp.get_all_start_methods()
-            method = "fork" if ("fork" in methods and self.processes) else dask.config.get(
-                "distributed.worker.multiprocessing-method")
+            method = (
+                "fork"
+                if ("fork" in methods and self.processes)
+                else dask.config.get("distributed.worker.multiprocessing-method")
+            )
             with dask.config.set({"distributed.worker.multiprocessing-method": method}):
                 self._cluster = LocalCluster(
-                    n_workers=int(self.local_workers), threads_per_worker=1, processes=self.processes,
-                    host="127.0.0.1", protocol="tcp://", dashboard_address=None, silence_logs=40,
+                    n_workers=int(cast(int, self.local_workers)),  # given without a scheduler (__init__)
+                    threads_per_worker=1,
+                    processes=self.processes,
+                    host="127.0.0.1",
+                    protocol="tcp://",
+                    dashboard_address=None,
+                    silence_logs=40,
                 )
             self._client = Client(self._cluster)
         info = self._client.scheduler_info()
@@ -302,12 +320,18 @@ class DaskExecutor:
 
     def describe(self) -> str:
         """One-line description for progress output."""
-        where = self.scheduler or f"local cluster on 127.0.0.1 ({'processes' if self.processes else 'threads'})"
+        where = (
+            self.scheduler or f"local cluster on 127.0.0.1 ({'processes' if self.processes else 'threads'})"
+        )
         return f"dask, {where}, {self.n_workers} workers"
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None,
-                  dask_local: int | None = None, dask_processes: bool = True) -> LocalExecutor | DaskExecutor:
+def make_executor(
+    workers: int | None = None,
+    scheduler: str | None = None,
+    dask_local: int | None = None,
+    dask_processes: bool = True,
+) -> LocalExecutor | DaskExecutor:
     """Choose the executor from the command-line style options.
 
     Parameters

@@ -55,7 +55,7 @@ def metric_stats(df: pd.DataFrame, metrics: Sequence[str]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Index: metric; columns :data:`STAT_COLUMNS`.  Missing values (NaN) are
+        Index: metric; columns ``STAT_COLUMNS``.  Missing values (NaN) are
         left out; a metric with no value has count 0 and NaN statistics.
     """
     rows = []
@@ -64,7 +64,9 @@ def metric_stats(df: pd.DataFrame, metrics: Sequence[str]) -> pd.DataFrame:
         x = x[np.isfinite(x)]
         if x.size:
             p5, p50, p95 = np.percentile(x, [5, 50, 95])
-            rows.append([x.size, x.mean(), x.std(ddof=1) if x.size > 1 else 0.0, x.min(), p5, p50, p95, x.max()])
+            rows.append(
+                [x.size, x.mean(), x.std(ddof=1) if x.size > 1 else 0.0, x.min(), p5, p50, p95, x.max()]
+            )
         else:
             rows.append([0] + [math.nan] * (len(STAT_COLUMNS) - 1))
     out = pd.DataFrame(rows, index=pd.Index(list(metrics), name="metric"), columns=list(STAT_COLUMNS))
@@ -91,17 +93,19 @@ def parse_success(text: str | None) -> list[tuple[str, str, float]]:
     for part in text.split(","):
         m = _COND_RE.match(part)
         if not m:
-            raise ConfigError("--success", f"bad condition {part.strip()!r}", "METRIC<=NUMBER, comma-separated")
+            raise ConfigError(
+                "--success", f"bad condition {part.strip()!r}", "METRIC<=NUMBER, comma-separated"
+            )
         if m.group(3) is None:
-            raise ConfigError("--success", f"no number after {m.group(1)}{m.group(2)}",
-                              "METRIC<=NUMBER, comma-separated")
+            raise ConfigError(
+                "--success", f"no number after {m.group(1)}{m.group(2)}", "METRIC<=NUMBER, comma-separated"
+            )
         try:
             value = float(m.group(3))
         except ValueError:
             raise ConfigError("--success", f"not a number: {m.group(3)!r}") from None
         if not math.isfinite(value):
-            raise ConfigError("--success", f"threshold of {m.group(1)} is {value}",
-                              "a finite number")
+            raise ConfigError("--success", f"threshold of {m.group(1)} is {value}", "a finite number")
         out.append((m.group(1), m.group(2), value))
     return out
 
@@ -114,7 +118,7 @@ def success_mask(df: pd.DataFrame, conditions: Sequence[tuple[str, str, float]])
     df : pandas.DataFrame
         The sweep table.
     conditions : sequence of (metric, op, value)
-        From :func:`parse_success`.
+        From ``parse_success``.
 
     Returns
     -------
@@ -126,8 +130,14 @@ def success_mask(df: pd.DataFrame, conditions: Sequence[tuple[str, str, float]])
             raise ConfigError("--success", f"unknown metric {metric!r}")
         x = pd.to_numeric(df[metric], errors="coerce").to_numpy(dtype=float)
         with np.errstate(invalid="ignore"):
-            cmp = {"<=": x <= value, "<": x < value, ">=": x >= value, ">": x > value,
-                   "==": x == value, "!=": x != value}[op]
+            cmp = {
+                "<=": x <= value,
+                "<": x < value,
+                ">=": x >= value,
+                ">": x > value,
+                "==": x == value,
+                "!=": x != value,
+            }[op]
         ok &= cmp & np.isfinite(x)
     return ok
 
@@ -188,16 +198,24 @@ def _fmt(v: Any) -> str:
 
 def _text_table(stats: pd.DataFrame) -> str:
     header = ["metric", *stats.columns]
-    body = [[str(i), *(_fmt(v) for v in row)] for i, row in zip(stats.index, stats.to_numpy(dtype=object))]
+    body = [
+        [str(i), *(_fmt(v) for v in row)]
+        for i, row in zip(stats.index, stats.to_numpy(dtype=object), strict=True)
+    ]
     widths = [max(len(r[j]) for r in [header, *body]) for j in range(len(header))]
-    fmt = lambda r: "  ".join(c.rjust(w) if j else c.ljust(w) for j, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
+
+    def fmt(r: list[str]) -> str:
+        return "  ".join(
+            c.rjust(w) if j else c.ljust(w) for j, (c, w) in enumerate(zip(r, widths, strict=True))
+        )
+
     return "\n".join([fmt(header), *(fmt(r) for r in body)])
 
 
 def _markdown_table(stats: pd.DataFrame) -> str:
     header = ["metric", *stats.columns]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * len(stats.columns)) + "|"]
-    for i, row in zip(stats.index, stats.to_numpy(dtype=object)):
+    for i, row in zip(stats.index, stats.to_numpy(dtype=object), strict=True):
         lines.append("| " + " | ".join([str(i), *(_fmt(v) for v in row)]) + " |")
     return "\n".join(lines) + "\n"
 
@@ -241,7 +259,7 @@ def make_report(
     metrics : sequence of str, optional
         Metric names or glob patterns to summarise (default: all).
     success : str, optional
-        Extra success conditions, see :func:`parse_success`.
+        Extra success conditions, see ``parse_success``.
     x, y : str, optional
         Parameter columns of the success map (default: the first two grid axes).
     plots : bool
@@ -259,18 +277,25 @@ def make_report(
     damaged: list[tuple[Path, str]] = []
     df = store.read(damaged=damaged)
     for part, reason in damaged:
-        warn(f"{part}: unreadable part left out of the report ({reason}; `uvms sweep run SPEC --out "
-             f"{folder} --resume` sets it aside and reruns its runs)")
+        warn(
+            f"{part}: unreadable part left out of the report ({reason}; `uvms sweep run SPEC --out "
+            f"{folder} --resume` sets it aside and reruns its runs)"
+        )
     if damaged and len(damaged) == len(store.parts()):
-        raise ConfigError(str(folder), f"no readable part ({len(damaged)} unreadable)",
-                          "a sweep with at least one readable part; --resume reruns the runs")
+        raise ConfigError(
+            str(folder),
+            f"no readable part ({len(damaged)} unreadable)",
+            "a sweep with at least one readable part; --resume reruns the runs",
+        )
     params = [c for c in manifest.get("param_columns", []) if c in df]
     grid_cols = [c for c in manifest.get("grid_columns", []) if c in df]
     all_metrics = [c for c in df.columns if c not in FIXED_COLUMNS and c not in params]
     if metrics:
         chosen = [m for m in all_metrics if any(fnmatch.fnmatchcase(m, p) for p in metrics)]
         if not chosen:
-            raise ConfigError("--metrics", f"no metric matches {', '.join(metrics)}", ", ".join(all_metrics[:30]))
+            raise ConfigError(
+                "--metrics", f"no metric matches {', '.join(metrics)}", ", ".join(all_metrics[:30])
+            )
     else:
         chosen = all_metrics
     conditions = parse_success(success)
@@ -280,17 +305,25 @@ def make_report(
     for name, col in (("--x", x), ("--y", y)):
         if col is not None and col not in params:
             raise ConfigError(name, f"not a varied parameter: {col!r}", ", ".join(params) or "none")
-    dest = prepare_out_dir(out, "--report-dir") if out is not None else prepare_out_dir(
-        folder / "report", "--report-dir")
+    dest = (
+        prepare_out_dir(out, "--report-dir")
+        if out is not None
+        else prepare_out_dir(folder / "report", "--report-dir")
+    )
     ok = df[df["status"] == "ok"] if len(df) else df
     stats = metric_stats(ok, chosen)
     counts = {str(k): int(v) for k, v in df["status"].value_counts().items()} if len(df) else {}
     files: list[Path] = []
     write_text_atomic(dest / "stats.csv", stats.to_csv())
-    write_text_atomic(dest / "stats.md", f"# Sweep statistics\n\n{sum(counts.values())}/{manifest['n_runs']} runs "
-                 f"({', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}); statistics over `ok` runs.\n\n"
-                 + _markdown_table(stats))
-    write_text_atomic(dest / "status.csv", "status,runs\n" + "".join(f"{k},{v}\n" for k, v in sorted(counts.items())))
+    write_text_atomic(
+        dest / "stats.md",
+        f"# Sweep statistics\n\n{sum(counts.values())}/{manifest['n_runs']} runs "
+        f"({', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}); statistics over `ok` runs.\n\n"
+        + _markdown_table(stats),
+    )
+    write_text_atomic(
+        dest / "status.csv", "status,runs\n" + "".join(f"{k},{v}\n" for k, v in sorted(counts.items()))
+    )
     files += [dest / "stats.csv", dest / "stats.md", dest / "status.csv"]
     axes = [c for c in (x, y) if c is not None] or grid_cols[:2]
     smap = None
@@ -305,66 +338,94 @@ def make_report(
         files.append(dest / "success.csv")
     if plots and len(df):
         files += _plots(df, ok, chosen, params, grid_cols, smap, axes, conditions, dest)
-    return Report(folder=dest, stats=stats, counts=counts, n_runs=int(manifest["n_runs"]), files=files,
-                  success_map=smap, damaged=damaged)
+    return Report(
+        folder=dest,
+        stats=stats,
+        counts=counts,
+        n_runs=int(manifest["n_runs"]),
+        files=files,
+        success_map=smap,
+        damaged=damaged,
+    )
 
 
-def _plots(df: pd.DataFrame, ok: pd.DataFrame, metrics: list[str], params: list[str], grid_cols: list[str],
-           smap: pd.DataFrame | None, axes: list[str], conditions: Sequence[tuple[str, str, float]],
-           dest: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+def _plots(
+    df: pd.DataFrame,
+    ok: pd.DataFrame,
+    metrics: list[str],
+    params: list[str],
+    grid_cols: list[str],
+    smap: pd.DataFrame | None,
+    axes: list[str],
+    conditions: Sequence[tuple[str, str, float]],
+    dest: Path,
+) -> list[Path]:
+    # Figures without pyplot: no backend is chosen or switched, so a caller's (a notebook's
+    # inline backend, an interactive session) is left alone.
+    from matplotlib.figure import Figure
 
     files: list[Path] = []
-    shown = [m for m in metrics if pd.to_numeric(ok[m], errors="coerce").notna().any()][:MAX_PANELS] if len(ok) else []
+    shown = (
+        [m for m in metrics if pd.to_numeric(ok[m], errors="coerce").notna().any()][:MAX_PANELS]
+        if len(ok)
+        else []
+    )
     if shown:
         rows, cols = _panels(len(shown))
-        fig, axs = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
-        for ax, m in zip(axs.flat, shown):
+        fig = Figure(figsize=(3.6 * cols, 2.8 * rows))
+        axs = fig.subplots(rows, cols, squeeze=False)
+        for ax, m in zip(axs.flat, shown, strict=False):
             v = pd.to_numeric(ok[m], errors="coerce").to_numpy(dtype=float)
             v = v[np.isfinite(v)]
             ax.hist(v, bins=min(50, max(5, int(np.sqrt(v.size)))), color="tab:blue", alpha=0.8)
             ax.set_title(m, fontsize=9)
             ax.tick_params(labelsize=7)
-        for ax in list(axs.flat)[len(shown):]:
+        for ax in list(axs.flat)[len(shown) :]:
             ax.set_visible(False)
         fig.suptitle(f"Metrics over {len(ok)} ok runs", fontsize=10)
         fig.tight_layout()
         _save_fig(fig, dest / "histograms.png")
-        plt.close(fig)
         files.append(dest / "histograms.png")
     for p in params:
         if not _is_numeric(df[p]) or not shown:
             continue
         rows, cols = _panels(len(shown))
-        fig, axs = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
+        fig = Figure(figsize=(3.6 * cols, 2.8 * rows))
+        axs = fig.subplots(rows, cols, squeeze=False)
         xv = ok[p].to_numpy(dtype=float)
         finite = xv[np.isfinite(xv)]
         # Parameters spanning decades (logspace, log-uniform) read better on a log axis.
         log_x = finite.size > 0 and finite.min() > 0 and finite.max() / finite.min() > 20
-        for ax, m in zip(axs.flat, shown):
+        for ax, m in zip(axs.flat, shown, strict=False):
             if log_x:
                 ax.set_xscale("log")
             yv = pd.to_numeric(ok[m], errors="coerce").to_numpy(dtype=float)
             ax.plot(xv, yv, ".", ms=3, alpha=0.5, color="tab:blue", rasterized=True)
             if p in grid_cols:
                 med = ok.assign(_y=yv).groupby(p)["_y"].median()
-                ax.plot(med.index.to_numpy(dtype=float), med.to_numpy(), "-o", ms=3, color="tab:red", label="median")
+                ax.plot(
+                    med.index.to_numpy(dtype=float),
+                    med.to_numpy(),
+                    "-o",
+                    ms=3,
+                    color="tab:red",
+                    label="median",
+                )
             ax.set_xlabel(p, fontsize=8)
             ax.set_title(m, fontsize=9)
             ax.tick_params(labelsize=7)
-        for ax in list(axs.flat)[len(shown):]:
+        for ax in list(axs.flat)[len(shown) :]:
             ax.set_visible(False)
         fig.tight_layout()
         path = dest / f"vs_{_safe_name(p)}.png"
         _save_fig(fig, path)
-        plt.close(fig)
         files.append(path)
     if smap is not None:
-        fig, ax = plt.subplots(figsize=(1.2 + 0.6 * max(4, smap.shape[1]), 1.2 + 0.5 * max(3, smap.shape[0])))
-        im = ax.imshow(smap.to_numpy(dtype=float), origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+        fig = Figure(figsize=(1.2 + 0.6 * max(4, smap.shape[1]), 1.2 + 0.5 * max(3, smap.shape[0])))
+        ax = fig.subplots()
+        im = ax.imshow(
+            smap.to_numpy(dtype=float), origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto"
+        )
         ax.set_xticks(range(smap.shape[1]), [_fmt(v) for v in smap.columns], rotation=45, fontsize=7)
         ax.set_yticks(range(smap.shape[0]), [_fmt(v) for v in smap.index], fontsize=7)
         ax.set_xlabel(axes[0])
@@ -378,6 +439,5 @@ def _plots(df: pd.DataFrame, ok: pd.DataFrame, metrics: list[str], params: list[
         fig.colorbar(im, ax=ax, shrink=0.8)
         fig.tight_layout()
         _save_fig(fig, dest / "success_map.png")
-        plt.close(fig)
         files.append(dest / "success_map.png")
     return files

@@ -39,10 +39,10 @@ import json
 import math
 import os
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -340,7 +340,7 @@ class SweepSpec:
         """
         out: dict[str, Any] = {}
         rem = index
-        for axis, size in zip(reversed(self.grid), reversed(self.grid_shape)):
+        for axis, size in zip(reversed(self.grid), reversed(self.grid_shape), strict=True):
             rem, k = divmod(rem, size)
             out[axis.column] = axis.values[k]
         return {a.column: out[a.column] for a in self.grid}
@@ -407,7 +407,9 @@ class SweepSpec:
 
 
 # ====================================================================== parsing
-def _flatten(table: Mapping[str, Any], prefix: str, is_leaf: Callable[[Mapping[str, Any]], bool]) -> dict[str, Any]:
+def _flatten(
+    table: Mapping[str, Any], prefix: str, is_leaf: Callable[[Mapping[str, Any]], bool]
+) -> dict[str, Any]:
     """Flatten nested TOML tables into dotted keys, stopping at leaf tables."""
     out: dict[str, Any] = {}
     for key, value in table.items():
@@ -432,9 +434,11 @@ def _too_many_runs(sizes: Sequence[tuple[str, int]], n: int) -> None:
     total = int(math.prod(size for _, size in sizes)) * n
     if total > MAX_RUNS:
         shape = " x ".join(f"{where}[{size}]" for where, size in sizes) or "no grid"
-        raise ConfigError("grid" if sizes else "random.n",
-                          f"describes {total} runs ({shape} x random.n {n}), more than the limit",
-                          f"at most {MAX_RUNS} runs")
+        raise ConfigError(
+            "grid" if sizes else "random.n",
+            f"describes {total} runs ({shape} x random.n {n}), more than the limit",
+            f"at most {MAX_RUNS} runs",
+        )
 
 
 def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
@@ -451,12 +455,19 @@ def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
         if isinstance(entry, Mapping):
             for form in ("linspace", "logspace"):
                 spec = entry.get(form)
-                if isinstance(spec, list) and len(spec) == 3 and isinstance(spec[2], int) \
-                        and not isinstance(spec[2], bool):
+                if (
+                    isinstance(spec, list)
+                    and len(spec) == 3
+                    and isinstance(spec[2], int)
+                    and not isinstance(spec[2], bool)
+                ):
                     size = spec[2]
                     if size > MAX_AXIS:
-                        raise ConfigError(f"{where}.{form}[2]", f"{size} points on one axis, more than the limit",
-                                          f"integer in [1, {MAX_AXIS}]")
+                        raise ConfigError(
+                            f"{where}.{form}[2]",
+                            f"{size} points on one axis, more than the limit",
+                            f"integer in [1, {MAX_AXIS}]",
+                        )
             for form in ("values", "scale"):
                 if isinstance(entry.get(form), list):
                     size = len(entry[form])
@@ -464,8 +475,9 @@ def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
             size = len(entry)
         if size is not None:
             if size > MAX_AXIS:
-                raise ConfigError(where, f"{size} values on one axis, more than the limit",
-                                  f"at most {MAX_AXIS} values")
+                raise ConfigError(
+                    where, f"{size} values on one axis, more than the limit", f"at most {MAX_AXIS} values"
+                )
             sizes.append((where, max(size, 1)))
     _too_many_runs(sizes, n)
     axes: list[GridAxis] = []
@@ -488,7 +500,9 @@ def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
                 raise ConfigError(where, "needs exactly one of values, linspace, logspace")
             scale = entry.get("scale", False)
             if not isinstance(scale, bool):
-                raise ConfigError(f"{where}.scale", f"must be true, false or a list of factors, got {scale!r}")
+                raise ConfigError(
+                    f"{where}.scale", f"must be true, false or a list of factors, got {scale!r}"
+                )
             form = forms[0]
             spec = entry[form]
             if form == "values":
@@ -500,13 +514,19 @@ def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
                 stop = _finite_number(f"{where}.{form}[1]", spec[1])
                 num = spec[2]
                 if not isinstance(num, int) or isinstance(num, bool) or not 1 <= num <= MAX_AXIS:
-                    raise ConfigError(f"{where}.{form}[2]", f"must be an integer >= 1, got {num!r}",
-                                      f"integer in [1, {MAX_AXIS}]")
+                    raise ConfigError(
+                        f"{where}.{form}[2]",
+                        f"must be an integer >= 1, got {num!r}",
+                        f"integer in [1, {MAX_AXIS}]",
+                    )
                 if form == "logspace" and (start <= 0 or stop <= 0):
                     raise ConfigError(f"{where}.{form}", "start and stop must be > 0")
                 if form == "linspace" and not math.isfinite(stop - start):
-                    raise ConfigError(f"{where}.{form}", f"stop - start overflows ({stop:g} - {start:g})",
-                                      f"a span below {FLOAT_MAX:.4g}")
+                    raise ConfigError(
+                        f"{where}.{form}",
+                        f"stop - start overflows ({stop:g} - {start:g})",
+                        f"a span below {FLOAT_MAX:.4g}",
+                    )
                 if form == "linspace":
                     values = [float(v) for v in np.linspace(start, stop, num)]
                 else:
@@ -531,14 +551,18 @@ def _parse_grid(raw: object, n: int = 1) -> tuple[GridAxis, ...]:
 def _parse_distribution(key: str, entry: object) -> Distribution:
     where = f"random.{key}"
     if not isinstance(entry, Mapping):
-        raise ConfigError(where, f"must be a table like {{dist = \"uniform\", low = 0, high = 1}}, got {entry!r}")
+        raise ConfigError(
+            where, f'must be a table like {{dist = "uniform", low = 0, high = 1}}, got {entry!r}'
+        )
     dist = entry.get("dist")
     if not isinstance(dist, str) or dist not in DIST_PARAMS:
         raise ConfigError(f"{where}.dist", f"unknown distribution {dist!r}", ", ".join(DIST_PARAMS))
     required, optional = DIST_PARAMS[dist]
     for k in entry:
         if k != "dist" and k not in required + optional:
-            raise ConfigError(f"{where}.{k}", f"unknown key for {dist}", ", ".join(("dist",) + required + optional))
+            raise ConfigError(
+                f"{where}.{k}", f"unknown key for {dist}", ", ".join(("dist",) + required + optional)
+            )
     for k in required:
         if k not in entry:
             raise ConfigError(f"{where}.{k}", f"missing (required by {dist})")
@@ -554,16 +578,22 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
         if not high > low:
             raise ConfigError(f"{where}.high", f"must be > low ({low:g}), got {high:g}")
         if dist == "uniform" and not math.isfinite(high - low):
-            raise ConfigError(where, f"high - low overflows ({high:g} - {low:g}): draws would not be finite",
-                              f"high - low below {FLOAT_MAX:.4g}")
+            raise ConfigError(
+                where,
+                f"high - low overflows ({high:g} - {low:g}): draws would not be finite",
+                f"high - low below {FLOAT_MAX:.4g}",
+            )
         if dist == "log-uniform":
             try:
                 ends = (math.exp(math.log(low)), math.exp(math.log(high)))
             except OverflowError:
                 ends = (math.nan, math.nan)
             if not all(math.isfinite(e) and e > 0 for e in ends):
-                raise ConfigError(where, f"bounds [{low:g}, {high:g}] overflow in exp(log(x))",
-                                  f"0 < low < high, both in [{np.finfo(np.float64).tiny:.4g}, 1e308]")
+                raise ConfigError(
+                    where,
+                    f"bounds [{low:g}, {high:g}] overflow in exp(log(x))",
+                    f"0 < low < high, both in [{np.finfo(np.float64).tiny:.4g}, 1e308]",
+                )
         params = {"low": low, "high": high}
     elif dist == "normal":
         mean = _finite_number(f"{where}.mean", entry["mean"])
@@ -571,17 +601,23 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
         if std <= 0:
             raise ConfigError(f"{where}.std", f"must be > 0, got {std:g}", "(0, inf)")
         if not math.isfinite(abs(mean) + NORMAL_SIGMAS * std):
-            raise ConfigError(f"{where}.std", f"too large for finite draws (|mean| + {NORMAL_SIGMAS} std "
-                              f"overflows, mean {mean:g}, std {std:g})",
-                              f"|mean| + {NORMAL_SIGMAS} * std below {FLOAT_MAX:.4g}")
+            raise ConfigError(
+                f"{where}.std",
+                f"too large for finite draws (|mean| + {NORMAL_SIGMAS} std "
+                f"overflows, mean {mean:g}, std {std:g})",
+                f"|mean| + {NORMAL_SIGMAS} * std below {FLOAT_MAX:.4g}",
+            )
         params = {"mean": mean, "std": std}
     else:
         values = entry["values"]
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{where}.values", "must be a non-empty list", "at least one value")
         if len(values) > MAX_CHOICES:
-            raise ConfigError(f"{where}.values", f"{len(values)} values, more than the limit",
-                              f"at most {MAX_CHOICES} values")
+            raise ConfigError(
+                f"{where}.values",
+                f"{len(values)} values, more than the limit",
+                f"at most {MAX_CHOICES} values",
+            )
         if scale:
             values = [_finite_number(f"{where}.values[{i}]", v) for i, v in enumerate(values)]
         params = {"values": _uniform_types(f"{where}.values", values)}
@@ -593,16 +629,22 @@ def _parse_distribution(key: str, entry: object) -> Distribution:
             if any(x < 0 for x in ws) or sum(ws) <= 0:
                 raise ConfigError(f"{where}.weights", "must be >= 0 with a positive sum")
             if not math.isfinite(sum(ws)):
-                raise ConfigError(f"{where}.weights", f"sum overflows to {sum(ws)}",
-                                  f"weights >= 0 with a finite positive sum (below {FLOAT_MAX:.4g})")
+                raise ConfigError(
+                    f"{where}.weights",
+                    f"sum overflows to {sum(ws)}",
+                    f"weights >= 0 with a finite positive sum (below {FLOAT_MAX:.4g})",
+                )
             # The draw normalises exactly so: refuse what numpy would refuse at run time.
             try:
                 with np.errstate(all="ignore"):
                     w = np.asarray(ws, dtype=float)
                     np.random.default_rng(0).choice(len(ws), p=w / w.sum())
             except ValueError as exc:
-                raise ConfigError(f"{where}.weights", f"not usable as probabilities ({exc})",
-                                  "weights >= 0 with a finite positive sum") from None
+                raise ConfigError(
+                    f"{where}.weights",
+                    f"not usable as probabilities ({exc})",
+                    "weights >= 0 with a finite positive sum",
+                ) from None
             params["weights"] = ws
     return Distribution(key=key, dist=dist, params=params, scale=scale)
 
@@ -735,23 +777,29 @@ def load_spec(
             raise ConfigError(f"{where}.{item.key}", f"already varied in {columns[item.key]}")
         columns[item.key] = where
         if item.column in RESERVED_COLUMNS:
-            raise ConfigError(f"{where}.{item.key}", "name is a reserved output column",
-                              "any key except " + ", ".join(RESERVED_COLUMNS))
+            raise ConfigError(
+                f"{where}.{item.key}",
+                "name is a reserved output column",
+                "any key except " + ", ".join(RESERVED_COLUMNS),
+            )
     metrics_raw = raw.get("metrics", "all")
     if metrics_raw == "all" or metrics_raw is None:  # None: as written by SweepSpec.to_dict
         metrics = None
     elif isinstance(metrics_raw, list) and metrics_raw and all(isinstance(m, str) and m for m in metrics_raw):
         metrics = tuple(metrics_raw)
     else:
-        raise ConfigError("metrics", f"must be \"all\" or a non-empty list of names/patterns, got {metrics_raw!r}")
+        raise ConfigError(
+            "metrics", f'must be "all" or a non-empty list of names/patterns, got {metrics_raw!r}'
+        )
     _too_many_runs([(f"grid.{a.key}", len(a.values)) for a in grid], n)
     n_runs = int(math.prod(len(a.values) for a in grid)) * n
     traces_raw = raw.get("traces", [])
     if not isinstance(traces_raw, list):
         raise ConfigError("traces", f"must be a list of run ids, got {traces_raw!r}")
     if len(traces_raw) > MAX_TRACES:
-        raise ConfigError("traces", f"{len(traces_raw)} run ids, more than the limit",
-                          f"at most {MAX_TRACES} traced runs")
+        raise ConfigError(
+            "traces", f"{len(traces_raw)} run ids, more than the limit", f"at most {MAX_TRACES} traced runs"
+        )
     for i, r in enumerate(traces_raw):
         if not isinstance(r, int) or isinstance(r, bool) or not 0 <= r < n_runs:
             raise ConfigError(f"traces[{i}]", f"not a run id: {r!r}", f"integers in [0, {n_runs - 1}]")
@@ -759,15 +807,25 @@ def load_spec(
         if not isinstance(raw.get(key, ""), str):
             raise ConfigError(key, "must be a string")
     spec = SweepSpec(
-        base=base, seed=seed, overrides=overrides, grid=grid, random=random, n=n,
-        metrics=metrics, traces=tuple(sorted(set(traces_raw))),
-        name=raw.get("name", ""), description=raw.get("description", ""),
+        base=base,
+        seed=seed,
+        overrides=overrides,
+        grid=grid,
+        random=random,
+        n=n,
+        metrics=metrics,
+        traces=tuple(sorted(set(traces_raw))),
+        name=raw.get("name", ""),
+        description=raw.get("description", ""),
     )
-    scaled = [item.key for item in (*grid, *random) if item.scale]
+    axes: tuple[GridAxis | Distribution, ...] = (*grid, *random)
+    scaled = [item.key for item in axes if item.scale]
     if loader is not None:
         spec = _check_with_loader(spec, loader, scaled)
     elif scaled:
-        raise ConfigError(f"grid.{scaled[0]}", "scale needs the base scenario, but no scenario loader is available")
+        raise ConfigError(
+            f"grid.{scaled[0]}", "scale needs the base scenario, but no scenario loader is available"
+        )
     return spec
 
 
@@ -785,7 +843,9 @@ def _check_with_loader(spec: SweepSpec, loader: Loader, scaled: list[str]) -> Sw
             raise ConfigError(f"grid.{key}", "scale: the base scenario has no such value") from None
         ok = _is_number(value) or (isinstance(value, list) and value and all(_is_number(v) for v in value))
         if not ok:
-            raise ConfigError(f"grid.{key}", f"scale: base value {value!r} is not a number or list of numbers")
+            raise ConfigError(
+                f"grid.{key}", f"scale: base value {value!r} is not a number or list of numbers"
+            )
         base_values[key] = _plain(value)
     spec = SweepSpec(**{**spec.__dict__, "base_values": base_values})
     for axis in spec.grid:

@@ -32,8 +32,8 @@ import pyarrow.parquet as pq
 
 from uvms import __version__
 from uvms.errors import ConfigError, FileFormatError
-from uvms.validation import decode_utf8
 from uvms.fileio import atomic_path, write_bytes_atomic
+from uvms.validation import decode_utf8
 
 __all__ = ["SweepStore", "read_results", "read_manifest", "warn"]
 
@@ -49,9 +49,13 @@ def warn(message: str) -> None:
 
 
 #: Entries every manifest holds, with their types (a manifest lacking one is refused).
-_MANIFEST_FIELDS: dict[str, tuple[type, ...]] = {
-    "format": (str,), "spec_digest": (str,), "n_runs": (int,), "param_columns": (list,),
-    "grid_columns": (list,), "spec": (dict,),
+_MANIFEST_FIELDS: dict[str, tuple[type[Any], ...]] = {
+    "format": (str,),
+    "spec_digest": (str,),
+    "n_runs": (int,),
+    "param_columns": (list,),
+    "grid_columns": (list,),
+    "spec": (dict,),
 }
 MANIFEST_FORMAT = "uvms-sweep/1"
 
@@ -88,21 +92,32 @@ def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
     try:
         manifest = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise FileFormatError(str(path), exc.lineno, f"not JSON ({exc.msg}, column {exc.colno}){hint}") from None
+        raise FileFormatError(
+            str(path), exc.lineno, f"not JSON ({exc.msg}, column {exc.colno}){hint}"
+        ) from None
     except RecursionError:
         raise FileFormatError(str(path), None, f"not a sweep manifest (nested too deeply){hint}") from None
     if not isinstance(manifest, dict):
-        raise FileFormatError(str(path), None, f"not a sweep manifest (a JSON {type(manifest).__name__}, "
-                              f"expected an object with \"format\": \"{MANIFEST_FORMAT}\"){hint}")
+        raise FileFormatError(
+            str(path),
+            None,
+            f"not a sweep manifest (a JSON {type(manifest).__name__}, "
+            f'expected an object with "format": "{MANIFEST_FORMAT}"){hint}',
+        )
     if manifest.get("format") != MANIFEST_FORMAT:
         got = manifest.get("format")
-        raise FileFormatError(str(path), None, f"not a uvms sweep manifest (format {got!r}, expected "
-                              f"{MANIFEST_FORMAT!r}){hint}")
+        raise FileFormatError(
+            str(path), None, f"not a uvms sweep manifest (format {got!r}, expected {MANIFEST_FORMAT!r}){hint}"
+        )
     for key, types in _MANIFEST_FIELDS.items():
         value = manifest.get(key)
         if not isinstance(value, types) or isinstance(value, bool) or (key == "n_runs" and value < 0):
-            raise FileFormatError(str(path), None, f"damaged sweep manifest ({key!r} is "
-                                  f"{'missing' if key not in manifest else repr(value)[:40]}){hint}")
+            raise FileFormatError(
+                str(path),
+                None,
+                f"damaged sweep manifest ({key!r} is "
+                f"{'missing' if key not in manifest else repr(value)[:40]}){hint}",
+            )
     return manifest
 
 
@@ -117,8 +132,9 @@ def _reason(exc: BaseException) -> str:
     return text[:160]
 
 
-def _load_part(path: Path, columns: Sequence[str] | None = None,
-               n_runs: int | None = None) -> tuple[pa.Table | None, str | None]:
+def _load_part(
+    path: Path, columns: Sequence[str] | None = None, n_runs: int | None = None
+) -> tuple[pa.Table | None, str | None]:
     """Read a part whole (then keep ``columns``): ``(table, None)`` or ``(None, reason)``."""
     try:
         table = pq.read_table(path)
@@ -171,8 +187,15 @@ class SweepStore:
                 found.append((int(m.group(1)), p))
         return [p for _, p in sorted(found)]
 
-    def write_manifest(self, spec_dict: dict[str, Any], digest: str, n_runs: int,
-                       param_columns: Sequence[str], grid_keys: Sequence[str], **state: Any) -> None:
+    def write_manifest(
+        self,
+        spec_dict: dict[str, Any],
+        digest: str,
+        n_runs: int,
+        param_columns: Sequence[str],
+        grid_keys: Sequence[str],
+        **state: Any,
+    ) -> None:
         """Write (or rewrite) the manifest atomically.
 
         Parameters
@@ -199,7 +222,7 @@ class SweepStore:
             "param_columns": list(param_columns),
             "grid_columns": list(grid_keys),
             "spec": spec_dict,
-            "updated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "updated": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
             **state,
         }
         write_bytes_atomic(self.manifest_path, (json.dumps(data, indent=2, default=str) + "\n").encode())
@@ -274,8 +297,9 @@ class SweepStore:
             return 1
         return int(PART_RE.match(parts[-1].name).group(1)) + 1  # type: ignore[union-attr]
 
-    def read(self, columns: Sequence[str] | None = None,
-             damaged: list[tuple[Path, str]] | None = None) -> pd.DataFrame:
+    def read(
+        self, columns: Sequence[str] | None = None, damaged: list[tuple[Path, str]] | None = None
+    ) -> pd.DataFrame:
         """Read every part into one DataFrame sorted by ``run_id``.
 
         Parameters
@@ -295,7 +319,7 @@ class SweepStore:
         FileFormatError
             For an unreadable part, when ``damaged`` is not given.
         """
-        frames = []
+        frames: list[pd.DataFrame] = []
         for p in self.parts():
             table, reason = _load_part(p, columns)
             if table is None:
@@ -368,7 +392,8 @@ class SweepStore:
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"run-{int(run_id):07d}.npz"
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+            # the stub types the keywords as allow_pickle's bool too; they are series names
+            np.savez(fh, **arrays)  # type: ignore[arg-type]
         return path
 
 
@@ -387,8 +412,13 @@ class PartWriter:
         Or when the oldest buffered row is this old.
     """
 
-    def __init__(self, store: SweepStore, param_columns: Sequence[str],
-                 chunk_rows: int = 1000, flush_seconds: float = 10.0) -> None:
+    def __init__(
+        self,
+        store: SweepStore,
+        param_columns: Sequence[str],
+        chunk_rows: int = 1000,
+        flush_seconds: float = 10.0,
+    ) -> None:
         self.store = store
         self.param_columns = tuple(param_columns)
         self.chunk_rows = max(1, int(chunk_rows))
@@ -422,7 +452,7 @@ class PartWriter:
             Keep a last incomplete part in the buffer (it waits for more rows).
         """
         while self.rows and (not full_only or len(self.rows) >= self.chunk_rows):
-            chunk, self.rows = self.rows[: self.chunk_rows], self.rows[self.chunk_rows:]
+            chunk, self.rows = self.rows[: self.chunk_rows], self.rows[self.chunk_rows :]
             self.store.write_part(self.number, chunk, self.param_columns)
             self.number += 1
             self.written += len(chunk)

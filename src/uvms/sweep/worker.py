@@ -9,6 +9,7 @@ compiled-code loading a single time whatever the number of runs it executes.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import math
@@ -75,7 +76,7 @@ def resolve_run_fn(run_fn: str | Callable[..., Any] | None) -> Callable[..., Any
                 spec.loader.exec_module(module)
         else:
             module = importlib.import_module(module_name)
-        fn = getattr(module, attr)
+        fn: Callable[..., Any] = getattr(module, attr)
     except (ImportError, AttributeError, OSError) as exc:
         raise ConfigError("run_fn", f"cannot load {name!r}: {exc}") from None
     _RESOLVED[name] = fn
@@ -204,7 +205,5 @@ def init_worker(run_fn: str | Callable[..., Any] | None = None) -> None:
     import signal
 
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    try:
+    with contextlib.suppress(Exception):  # reported per run by execute_batch instead
         resolve_run_fn(run_fn)
-    except Exception:  # reported per run by execute_batch instead
-        pass
