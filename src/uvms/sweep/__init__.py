@@ -9,7 +9,8 @@ Rows stream to a Parquet dataset as runs finish; an interrupted sweep resumes.
 
 - :func:`~uvms.sweep.sweep` — run a sweep, return a :class:`pandas.DataFrame`;
 - :func:`~uvms.sweep.run_sweep` — run a sweep into a folder (``uvms sweep run``);
-- :func:`~uvms.sweep.load_spec` — read and validate a spec without running it;
+- :func:`~uvms.sweep.load_spec` — read and validate a spec without running it (with
+  :func:`~uvms.sweep.default_loader`, against the scenarios too);
 - :func:`~uvms.sweep.read_results` — read a sweep folder's table;
 - :func:`~uvms.sweep.make_report` — statistics and plots of a sweep folder (``uvms sweep report``).
 """
@@ -20,7 +21,7 @@ import sys as _sys
 import types as _types
 from typing import Any
 
-from uvms.sweep.engine import SweepSummary, run_sweep, sweep
+from uvms.sweep.engine import SweepSummary, default_loader, run_sweep, sweep
 from uvms.sweep.report import make_report, metric_stats
 from uvms.sweep.spec import SweepSpec, load_spec
 from uvms.sweep.store import read_results
@@ -29,6 +30,7 @@ __all__ = [
     "sweep",
     "run_sweep",
     "load_spec",
+    "default_loader",
     "read_results",
     "make_report",
     "metric_stats",

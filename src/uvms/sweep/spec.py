@@ -725,7 +725,8 @@ def load_spec(
     source : str, path, dict or SweepSpec
         A TOML file or a dict of the same shape.
     loader : callable, optional
-        ``loader(base, overrides) -> dict`` resolving a scenario (default: none).
+        ``loader(base, overrides) -> dict`` resolving a scenario (default: none;
+        :func:`uvms.sweep.default_loader` gives the one sweeps use).
         When given, the base scenario, the common overrides and every grid value
         are checked by it, and the base values of ``scale`` keys are read from it.
 
@@ -824,7 +825,9 @@ def load_spec(
         spec = _check_with_loader(spec, loader, scaled)
     elif scaled:
         raise ConfigError(
-            f"grid.{scaled[0]}", "scale needs the base scenario, but no scenario loader is available"
+            f"grid.{scaled[0]}",
+            "scale needs the base scenario, but no scenario loader is available",
+            "load_spec(spec, loader=uvms.sweep.default_loader())",
         )
     return spec
 
