@@ -22,8 +22,8 @@ def main() -> int:
     from uvms.scenarios import available, load
 
     where = Path(uvms.__file__).resolve()
-    if source in where.parents:
-        sys.exit(f"smoke: uvms imported from the source tree ({where}), not from the wheel")
+    if source / "src" in where.parents or Path.cwd().resolve() in where.parents:
+        sys.exit(f"smoke: uvms imported from {where}, not from the wheel's site-packages")
     package = resources.files("uvms")
     if not package.joinpath("py.typed").is_file():
         sys.exit("smoke: the wheel has no py.typed")

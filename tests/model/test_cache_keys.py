@@ -28,10 +28,15 @@ def fresh(tmp_path, monkeypatch):
     monkeypatch.setenv("UVMS_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(mm, "_STRUCTURES", {})
     monkeypatch.setattr(uc, "_LOADED", {})
-    # The generated model modules of the rest of the session stay what they were:
-    # compiled kernels held elsewhere (the model registry's caches) find their module by
-    # name when Numba loads another specialisation from its cache.
+    # The generated model modules of the rest of the session are set aside and put back
+    # after: a module of the same name (the key does not depend on the folder) is generated
+    # and imported from the test's folder, and whatever the test does to it (``_forget``
+    # drops it from sys.modules) stays in that folder.  Were the session's module handed to
+    # the test and then dropped, a kernel compiled while it was gone would be written to
+    # the session's Numba cache under the module '<dynamic>', which later tests fail to load.
     saved = {k: v for k, v in sys.modules.items() if k.startswith("uvms_model_")}
+    for name in saved:
+        del sys.modules[name]
     yield tmp_path
     for name in [n for n in sys.modules if n.startswith("uvms_model_")]:
         del sys.modules[name]
