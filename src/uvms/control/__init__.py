@@ -19,7 +19,7 @@ from typing import Any
 from uvms.control.base import REGISTRY, Controller
 from uvms.control.classic import PID, SMC, ComputedTorque
 from uvms.control.tdc import TDC, TDCTSMPID, tde_time_constant
-from uvms.control.tuner import TUNERS, FuzzyGainTuner
+from uvms.control.tuner import TUNERS, FuzzyGainTuner, Tuner
 from uvms.errors import ConfigError
 
 __all__ = [
@@ -32,6 +32,7 @@ __all__ = [
     "PID",
     "ComputedTorque",
     "FuzzyGainTuner",
+    "Tuner",
     "build_controller",
     "build_tuner",
     "tuner_type",
@@ -91,7 +92,7 @@ def tuner_type(cfg: Mapping[str, Any], prefix: str = "controller") -> str:
 
 def build_tuner(
     cfg: Mapping[str, Any], controller: Controller, n: int, prefix: str = "controller"
-) -> FuzzyGainTuner | None:
+) -> Tuner | None:
     """Build the tuner of a ``[controller]`` table, or ``None``.
 
     Parameters
@@ -108,7 +109,7 @@ def build_tuner(
 
     Returns
     -------
-    FuzzyGainTuner or None
+    Tuner or None
         ``None`` when the table has no tuner or ``type = "none"``.
     """
     ttype = tuner_type(cfg, prefix)

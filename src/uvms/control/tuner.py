@@ -26,7 +26,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import numba as nb
 import numpy as np
@@ -44,6 +44,7 @@ __all__ = [
     "SURFACES",
     "TUNERS",
     "FuzzyGainTuner",
+    "Tuner",
     "SurfaceTable",
     "fuzzy_inputs",
     "resolve_fis",
@@ -52,7 +53,7 @@ __all__ = [
 ]
 
 #: Registry of ``controller.tuner.type`` names (``"none"`` means no tuner).
-TUNERS: Registry[type[FuzzyGainTuner]] = Registry("tuner", "controller.tuner.type")
+TUNERS: Registry[type[Tuner]] = Registry("tuner", "controller.tuner.type")
 
 #: State of the fuzzy tuner.
 FUZZY_LAYOUT = Layout(integral=lambda n: n, s_prev=lambda n: n)
@@ -143,9 +144,106 @@ _COMPILED: dict[tuple[int, str, int], Any] = {}
 SURFACES = ("exact", "table")
 
 
+@dataclasses.dataclass(frozen=True)
+class Tuner(Part):
+    """A part of kind ``tuner``: controller signals -> gains, by a compiled kernel.
+
+    What the simulator asks of every tuner, besides the :class:`~uvms.parts.Part`
+    protocol: its compiled kernel, whether that kernel keeps state in its data,
+    and one kernel data item per coordinate for a run.  A new tuner derives from
+    this class and registers in :data:`TUNERS`.
+    """
+
+    kind: ClassVar[str] = "tuner"
+    #: Features per coordinate fed to the kernel.
+    features: ClassVar[int] = 2
+
+    @classmethod
+    def resolve(
+        cls,
+        cfg: Mapping[str, Any],
+        n: int,
+        prefix: str = "controller.tuner",
+        controller: Controller | None = None,
+    ) -> dict[str, Any]:
+        """The table with defaults filled in; ``controller`` is the controller it tunes.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The scenario's ``[controller.tuner]`` table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted key for error messages.
+        controller : Controller, optional
+            The tuned controller, whose values may give the tuner's defaults.
+
+        Returns
+        -------
+        dict
+        """
+        return super().resolve(cfg, n, prefix)
+
+    @classmethod
+    def from_config(
+        cls,
+        cfg: Mapping[str, Any],
+        n: int,
+        prefix: str = "controller.tuner",
+        controller: Controller | None = None,
+    ) -> Self:
+        """Build the tuner from its table; arguments as :meth:`resolve`.
+
+        Parameters
+        ----------
+        cfg : mapping
+            The scenario's ``[controller.tuner]`` table.
+        n : int
+            Number of coordinates.
+        prefix : str
+            Dotted key for error messages.
+        controller : Controller, optional
+            The tuned controller.
+
+        Returns
+        -------
+        Tuner
+        """
+        return super().from_config(cfg, n, prefix)
+
+    def kernel(self) -> Any:
+        """The compiled kernel as an object with ``fn`` and ``data``.
+
+        Returns
+        -------
+        object
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no kernel")
+
+    @property
+    def kernel_state(self) -> bool:
+        """Whether the kernel keeps state in its data (each coordinate then gets its own)."""
+        return False
+
+    def kernel_data(self, ctx: BuildContext) -> tuple[tuple[np.ndarray, ...], ...]:
+        """One kernel data item per coordinate, fresh for each run.
+
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run being built.
+
+        Returns
+        -------
+        tuple
+        """
+        return (self.kernel().data,) * ctx.n
+
+
 @TUNERS.register
 @dataclasses.dataclass(frozen=True)
-class FuzzyGainTuner(Part):
+class FuzzyGainTuner(Tuner):
     """Fuzzy gain scheduling of a tunable controller (Section 4.1, Table 2).
 
     Parameters
@@ -167,7 +265,6 @@ class FuzzyGainTuner(Part):
         documented in docs/simulation.md).
     """
 
-    kind: ClassVar[str] = "tuner"
     type_name: ClassVar[str] = "fuzzy"
     keys: ClassVar[tuple[str, ...]] = ("fis", "lambda", "s_scale", "sdot_scale", "surface")
     defaults: ClassVar[dict[str, Any]] = {

@@ -38,7 +38,7 @@ from uvms.validation import Range, Spec
 
 if TYPE_CHECKING:
     from uvms.control import Controller
-    from uvms.control.tuner import FuzzyGainTuner
+    from uvms.control.tuner import Tuner
     from uvms.parts import Part
 
 TOP_KEYS = (
@@ -175,7 +175,7 @@ def _metrics(raw: dict[str, Any], n: int) -> dict[str, Any]:
     return d
 
 
-def _controller(raw: dict[str, Any], n: int) -> tuple[dict[str, Any], Controller, FuzzyGainTuner | None]:
+def _controller(raw: dict[str, Any], n: int) -> tuple[dict[str, Any], Controller, Tuner | None]:
     c = copy.deepcopy(_table(raw, "controller"))
     cls = REGISTRY.get(c.get("type"), "controller.type")
     resolved = cls.resolve(c, n, "controller")

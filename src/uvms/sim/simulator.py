@@ -34,7 +34,7 @@ from uvms.sim.sensors import ExactSensor
 from uvms.validation import POSITIVE, Range, Spec
 
 if TYPE_CHECKING:
-    from uvms.control.tuner import FuzzyGainTuner
+    from uvms.control.tuner import Tuner
 
 __all__ = ["MAX_PERIODS", "MAX_RUN_BYTES", "ClosedLoop", "Result", "SimOptions", "check_run_size", "simulate"]
 
@@ -252,7 +252,7 @@ class ClosedLoop:
     reference : Part or array (n, 6)
         Default: the paper's references; an array gives the rows of
         ``uvms.sim.references.reference_eval``.
-    tuner : FuzzyGainTuner, optional
+    tuner : Tuner, optional
         Computes the controller's gains each sample (the controller must be tunable).
     sensor : Part
         Default: exact measurement.
@@ -265,7 +265,7 @@ class ClosedLoop:
     plant: Any
     controller: Controller
     reference: Any = None
-    tuner: FuzzyGainTuner | None = None
+    tuner: Tuner | None = None
     sensor: Part = dataclasses.field(default_factory=ExactSensor)
     actuator: Part = dataclasses.field(default_factory=IdealActuator)
     environment: Any = dataclasses.field(default_factory=NoEnvironment)
