@@ -20,7 +20,6 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from uvms.cli import main  # noqa: E402
 from uvms.scenarios.keys import key_table  # noqa: E402
 
-OUTCOMES: list[tuple[str, str]] = []
 FOUR_DOF = [r for r in key_table() if dict(r.when).get("plant.model") != "paper-8dof"]
 SETTINGS = dict(
     deadline=None,
@@ -30,7 +29,7 @@ SETTINGS = dict(
 )
 
 
-def _run(case, tmp_path_factory, capsys, kind):
+def _run(case, tmp_path_factory, capsys):
     tmp = tmp_path_factory.mktemp("case")
     argv = case.resolved(tmp)
     try:
@@ -38,47 +37,46 @@ def _run(case, tmp_path_factory, capsys, kind):
     except SystemExit as exc:  # argparse's usage errors
         code = exc.code
     err = capsys.readouterr().err
-    OUTCOMES.append((kind, judge(case, code, err, tmp)))
+    return judge(case, code, err, tmp)
 
 
-@settings(max_examples=100, **SETTINGS)
-@given(case=key_cases(FOUR_DOF, allow_inside=False))
-def test_values_outside_the_table_are_refused_by_the_cli(tmp_path_factory, capsys, case):
-    _run(case, tmp_path_factory, capsys, "outside")
+def _fuzz(strategy, max_examples, tmp_path_factory, capsys):
+    """Run the property on every generated case; return the outcomes, in order.
+
+    The property runs inside the test, so the test can then check what the cases met:
+    under pytest-xdist each test runs whole on one worker.
+    """
+    outcomes: list[str] = []
+
+    @settings(max_examples=max_examples, **SETTINGS)
+    @given(case=strategy)
+    def prop(case):
+        outcomes.append(_run(case, tmp_path_factory, capsys))
+
+    prop()
+    return outcomes
 
 
-@settings(max_examples=60, **SETTINGS)
-@given(case=key_cases(runnable_rows(), switch_types=False))
-def test_values_of_the_table_run_or_are_refused_cleanly(tmp_path_factory, capsys, case):
-    _run(case, tmp_path_factory, capsys, "table")
+def test_values_outside_the_table_are_refused_by_the_cli(tmp_path_factory, capsys):
+    outcomes = _fuzz(key_cases(FOUR_DOF, allow_inside=False), 100, tmp_path_factory, capsys)
+    assert len(outcomes) >= 5 and all(o == "refused" for o in outcomes)
 
 
-@settings(max_examples=30, **SETTINGS)
-@given(case=set_cases())
-def test_set_text_is_a_value_or_refused(tmp_path_factory, capsys, case):
-    _run(case, tmp_path_factory, capsys, "set")
+def test_values_of_the_table_run_or_are_refused_cleanly(tmp_path_factory, capsys):
+    outcomes = _fuzz(key_cases(runnable_rows(), switch_types=False), 60, tmp_path_factory, capsys)
+    assert outcomes.count("refused") >= 5 and outcomes.count("ran") >= 10
 
 
-@settings(max_examples=60, **SETTINGS)
-@given(case=fis_cases())
-def test_mutated_fis_files(tmp_path_factory, capsys, case):
-    _run(case, tmp_path_factory, capsys, "fis")
+def test_set_text_is_a_value_or_refused(tmp_path_factory, capsys):
+    outcomes = _fuzz(set_cases(), 30, tmp_path_factory, capsys)
+    assert outcomes.count("refused") >= 5
 
 
-@settings(max_examples=40, **SETTINGS)
-@given(case=sweep_cases())
-def test_mutated_sweep_specs(tmp_path_factory, capsys, case):
-    _run(case, tmp_path_factory, capsys, "sweep")
+def test_mutated_fis_files(tmp_path_factory, capsys):
+    outcomes = _fuzz(fis_cases(), 60, tmp_path_factory, capsys)
+    assert outcomes.count("refused") >= 5 and outcomes.count("ran") >= 5
 
 
-def test_the_fuzzing_met_both_outcomes():
-    """Runs after the properties above (same module): each kind met refusals, some ran."""
-    kinds = {k for k, _ in OUTCOMES}
-    if kinds != {"outside", "table", "set", "fis", "sweep"}:  # under xdist: split up
-        pytest.skip("run with all the properties above, in this process")
-    for kind in kinds:
-        refused = sum(1 for k, o in OUTCOMES if k == kind and o == "refused")
-        assert refused >= 5, kind
-    assert sum(1 for k, o in OUTCOMES if k == "table" and o == "ran") >= 10
-    assert sum(1 for k, o in OUTCOMES if k == "fis" and o == "ran") >= 5
-    assert all(o == "refused" for k, o in OUTCOMES if k == "outside")
+def test_mutated_sweep_specs(tmp_path_factory, capsys):
+    outcomes = _fuzz(sweep_cases(), 40, tmp_path_factory, capsys)
+    assert outcomes.count("refused") >= 5

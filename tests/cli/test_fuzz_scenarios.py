@@ -11,7 +11,7 @@ Whatever the input, exactly one of these holds:
 
 Never a traceback (an exception out of ``main`` fails the test), never another status.
 Derandomized, so CI sees the same cases every time. Whether a run that succeeds was
-nonsense is not judged here: that needs the table of every key's range (issue 10, open).
+nonsense is judged from the table of every key's range, in test_fuzz_keys.py.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from uvms.analysis.io import dumps_toml  # noqa: E402
 from uvms.cli import main  # noqa: E402
 from uvms.scenarios import load  # noqa: E402
 
-CODES: list[int] = []
 SHIPPED = ("paper-fig10-calibrated", "paper-fig11-calibrated", "paper-fig9-smc", "paper-tdc")
 BASES = {name: load(name, {"duration": 0.02}).to_dict() for name in SHIPPED}
 # Keys a mutation may add: real ones of other tables, and unknown ones.
@@ -109,7 +108,6 @@ def mutated(draw):
 def _check(tmp_path, capsys, argv):
     out = tmp_path / "out"
     code = main([*argv, "--out", str(out), "--no-progress", "--no-plots"])
-    CODES.append(code)
     err = capsys.readouterr().err
     assert "Traceback" not in err
     if code == 2:
@@ -121,48 +119,50 @@ def _check(tmp_path, capsys, argv):
     return code
 
 
-@settings(
-    max_examples=120,
+SETTINGS = dict(
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
-@given(case=mutated())
-def test_mutated_scenario_files(tmp_path_factory, capsys, case):
-    data, key, value = case
-    tmp = tmp_path_factory.mktemp("case")
-    try:
-        text = dumps_toml(data)
-        tomllib.loads(text)
-    except Exception:  # noqa: BLE001 - not expressible as TOML: nothing to feed the CLI
-        return
-    path = tmp / "case.toml"
-    path.write_text(text, encoding="utf-8")
-    _check(tmp, capsys, ["run", str(path)])
 
 
-@settings(
-    max_examples=60,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
-)
-@given(
-    key=st.sampled_from(
-        sorted({".".join(p) for b in BASES.values() for p in _leaves(b)} - {"duration", "controller.L"})
-    ),
-    text=st.one_of(
+def test_mutated_scenario_files(tmp_path_factory, capsys):
+    codes: list[int] = []
+
+    # The property runs inside the test, so the test can then check what the cases met:
+    # under pytest-xdist each test runs whole on one worker.
+    @settings(max_examples=120, **SETTINGS)
+    @given(case=mutated())
+    def prop(case):
+        data, key, value = case
+        tmp = tmp_path_factory.mktemp("case")
+        try:
+            text = dumps_toml(data)
+            tomllib.loads(text)
+        except Exception:  # noqa: BLE001 - not expressible as TOML: nothing to feed the CLI
+            return
+        path = tmp / "case.toml"
+        path.write_text(text, encoding="utf-8")
+        codes.append(_check(tmp, capsys, ["run", str(path)]))
+
+    prop()
+    assert codes.count(2) >= 20 and codes.count(0) >= 5, (codes.count(0), codes.count(2))
+
+
+def test_garbage_set_values(tmp_path_factory, capsys):
+    codes: list[int] = []
+    keys = sorted({".".join(p) for b in BASES.values() for p in _leaves(b)} - {"duration", "controller.L"})
+    texts = st.one_of(
         st.text(max_size=10),
         st.sampled_from(["[1, 2", "{a = 1}", "[[1], 2]", "1e999", "-0", "true", "''", "[]", "{}"]),
-    ),
-)
-def test_garbage_set_values(tmp_path_factory, capsys, key, text):
-    tmp = tmp_path_factory.mktemp("set")
-    _check(tmp, capsys, ["run", "paper-fig10-calibrated", "--set", "duration=0.02", "--set", f"{key}={text}"])
+    )
 
+    @settings(max_examples=60, **SETTINGS)
+    @given(key=st.sampled_from(keys), text=texts)
+    def prop(key, text):
+        tmp = tmp_path_factory.mktemp("set")
+        argv = ["run", "paper-fig10-calibrated", "--set", "duration=0.02", "--set", f"{key}={text}"]
+        codes.append(_check(tmp, capsys, argv))
 
-def test_the_fuzzing_saw_both_outcomes():
-    """Runs after the two properties (same module): they met refusals and valid runs."""
-    if not CODES:
-        pytest.skip("run with the properties above")
-    assert CODES.count(2) >= 20 and CODES.count(0) >= 5, (CODES.count(0), CODES.count(2))
+    prop()
+    assert codes.count(2) >= 20, (codes.count(0), codes.count(2))
