@@ -166,7 +166,10 @@ class Tuner(Part):
         prefix: str = "controller.tuner",
         controller: Controller | None = None,
     ) -> dict[str, Any]:
-        """The table with defaults filled in; ``controller`` is the controller it tunes.
+        """The table with defaults filled in, checked by building the tuner from it.
+
+        Keys without a default (such as a value taken from the controller) are left
+        to :meth:`from_config`.
 
         Parameters
         ----------
@@ -183,7 +186,9 @@ class Tuner(Part):
         -------
         dict
         """
-        return super().resolve(cfg, n, prefix)
+        out = {**cls.defaults, **cfg, "type": cls.type_name}
+        cls.from_config(out, n, prefix, controller=controller)
+        return out
 
     @classmethod
     def from_config(
@@ -352,19 +357,6 @@ class FuzzyGainTuner(Tuner):
     def functions(self) -> dict[str, Callable[..., Any]]:
         """``tuner_features`` (``fuzzy_inputs``) and ``tuner_kernel`` (the FIS)."""
         return {"tuner_features": fuzzy_inputs, "tuner_kernel": self.kernel().fn}
-
-    @classmethod
-    def resolve(
-        cls,
-        cfg: Mapping[str, Any],
-        n: int,
-        prefix: str = "controller.tuner",
-        controller: Controller | None = None,
-    ) -> dict[str, Any]:
-        """The table with defaults filled in (``lambda`` left to :meth:`from_config`)."""
-        out = {**cls.defaults, **cfg, "type": cls.type_name}
-        cls.from_config(out, n, prefix, controller=controller)
-        return out
 
     @classmethod
     def from_config(
