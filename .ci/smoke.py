@@ -54,6 +54,20 @@ def main() -> int:
         # the console script of the venv that runs this check (its bin/ need not be on PATH)
         subprocess.run([str(Path(sys.executable).with_name("uvms")), *args], check=True)
 
+    # Once from an empty cache: the wheel alone derives the model (SymPy), generates and
+    # compiles its kernels, the FIS kernel and the loop; nothing made by the source tree.
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as empty:
+        print("smoke: uvms run, from an empty cache", flush=True)
+        env = dict(os.environ, UVMS_CACHE_DIR=empty)
+        argv = ["run", "paper-fig10-calibrated", "--set", "duration=0.2", "--out", str(out / "fresh")]
+        subprocess.run(
+            [str(Path(sys.executable).with_name("uvms")), *argv, "--no-progress"], check=True, env=env
+        )
+        if not (out / "fresh" / "metrics.json").is_file():
+            sys.exit("smoke: uvms run from an empty cache wrote no metrics.json")
     cli("run", "paper-fig10-calibrated", "--out", str(out / "fig10"), "--no-progress")
     for f in ("timeseries.csv", "metrics.json", "scenario.toml"):
         if not (out / "fig10" / f).is_file():

@@ -271,3 +271,9 @@ def test_numba_cache_is_shared_by_installs_of_the_same_source(tmp_path):
     assert run("c") == (3.0, 0)  # another source: compiled, not confused with the first
     assert not list(tmp_path.glob("[abc]/__pycache__/*.nbi"))  # nothing of Numba beside the sources
     assert len(list((tmp_path / "cache").glob("v*/numba/nb_shared-*"))) == 2
+
+
+def test_a_misspelt_numba_dependency_fails_at_registration():
+    """A dependency that names no module raises at once, instead of silently dropping the hook."""
+    with pytest.raises(ValueError, match="uvms.fuzzy._kfst"):
+        uc.numba_cache_depends_on(__file__ + ".none.py", ("uvms.fuzzy._kfst",))

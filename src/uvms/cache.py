@@ -34,6 +34,7 @@ import importlib.util
 import json
 import os
 import sys
+import tempfile
 import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -397,21 +398,29 @@ def numba_cache_depends_on(module_file: str | os.PathLike[str], deps: Sequence[D
         cache-locator list, or with ``NUMBA_CACHE_LOCATOR_CLASSES`` set: then
         Numba's own locators apply, as without this function).
     """
+    for dep in deps:  # a misspelt dependency fails here, not silently at compile time
+        _dep_path(dep)
     _NUMBA_DEPS[os.path.realpath(os.fspath(module_file))] = tuple(deps)
     if not _NUMBA_HOOK:
         _NUMBA_HOOK.append(_install_numba_locator())
     return _NUMBA_HOOK[0]
 
 
-def _numba_folder(py_file: str, deps: Sequence[Dep]) -> str:
-    """The content-addressed folder of a module's compiled functions (created)."""
+def _numba_folder(py_file: str, module: str, deps: Sequence[Dep]) -> str | None:
+    """The content-addressed folder of a module's compiled functions, or None if unwritable."""
     stem = Path(py_file).stem
-    key = cache_key("numba", stem, deps=(py_file, *deps))
-    return str(cache_dir("numba", f"{stem}-{key}"))
+    key = cache_key("numba", module, deps=(py_file, *deps))
+    try:
+        folder = cache_dir("numba", f"{stem}-{key}")
+        # as Numba's own locators do: a folder that cannot take a file is no cache
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError:
+        return None
+    return str(folder)
 
 
 def _install_numba_locator() -> bool:
-    """Put a locator in front of Numba's: content-addressed folder, dependency digests in the stamp."""
+    """Put a locator in front of Numba's: content-addressed folder and stamp."""
     try:
         from numba.core import caching, config
     except ImportError:  # pragma: no cover - Numba is a dependency
@@ -422,13 +431,18 @@ def _install_numba_locator() -> bool:
     classes: list[Any] = found
     base_class = getattr(caching, "_CacheLocator", object)
 
-    class DependencyLocator(base_class):  # type: ignore[misc, valid-type]
-        """Numba's locator for a file, in the uvms cache, with its dependencies in the stamp."""
+    class ContentLocator(base_class):  # type: ignore[misc, valid-type]
+        """Numba's locator for a registered file: folder and stamp named by content only.
 
-        def __init__(self, base: Any, digests: tuple[str, ...], folder: str) -> None:
-            self._base = base
-            self._digests = digests
+        Nothing here depends on where the file is: the stamp is the SHA-256 of the file
+        and of its dependencies (not a modification time, as Numba before 0.68 used), and
+        the disambiguator is the function's first line, as Numba's own.
+        """
+
+        def __init__(self, folder: str, stamp: tuple[str, ...], lineno: int) -> None:
             self._folder = folder
+            self._stamp = stamp
+            self._lineno = lineno
 
         def ensure_cache_path(self) -> None:
             os.makedirs(self._folder, exist_ok=True)
@@ -437,28 +451,25 @@ def _install_numba_locator() -> bool:
             return self._folder
 
         def get_source_stamp(self) -> Any:
-            return (self._base.get_source_stamp(), "uvms-deps", self._digests)
+            return ("uvms-content", self._stamp)
 
         def get_disambiguator(self) -> str:
-            return str(self._base.get_disambiguator())
+            return str(self._lineno)
 
         @classmethod
         def from_function(cls, py_func: Any, py_file: str) -> Any:
+            real = os.path.realpath(py_file)
+            deps = _NUMBA_DEPS.get(real)
+            if deps is None:
+                return None  # not a registered module: Numba's own locators
             try:
-                deps = _NUMBA_DEPS.get(os.path.realpath(py_file))
-                if deps is None:
-                    return None
-                digests = tuple(_dep_digests(deps))
-                folder = _numba_folder(os.path.realpath(py_file), deps)
-            except Exception:  # pragma: no cover - a dependency gone, no cache folder: Numba's own
+                stamp = (file_digest(real), *_dep_digests(deps))
+                folder = _numba_folder(real, str(py_func.__module__), deps)
+            except (OSError, ValueError):  # pragma: no cover - a dependency gone
                 return None
-            for other in classes:
-                if other is cls:
-                    continue
-                base = other.from_function(py_func, py_file)
-                if base is not None:
-                    return cls(base, digests, folder)
-            return None
+            if folder is None:
+                return None  # no writable uvms cache: Numba's own locators
+            return cls(folder, stamp, py_func.__code__.co_firstlineno)
 
-    classes.insert(0, DependencyLocator)
+    classes.insert(0, ContentLocator)
     return True

@@ -151,7 +151,8 @@ def energy(
     w = _hold_widths(t, period)
     if end is not None and len(t):
         w = np.clip(np.minimum(w, end - np.asarray(t)), 0.0, None)
-    return np.tensordot(w, tau**2, axes=(0, 0))
+    with np.errstate(over="ignore"):  # a torque beyond 1e154 has an infinite energy: inf is the value
+        return np.tensordot(w, tau**2, axes=(0, 0))
 
 
 def total_variation(tau: np.ndarray) -> np.ndarray | float:  # noqa: D103 - below

@@ -25,7 +25,8 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from uvms.analysis.io import ResultLike, angular_flags, atomic_path  # noqa: E402
+from uvms.analysis.io import ResultLike, angular_flags, atomic_path
+from uvms.errors import ConfigError
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -259,6 +260,8 @@ def plot_compare(
     list of Path
         The files written.
     """
+    if len(labels) != len(results):
+        raise ConfigError("labels", f"{len(labels)} labels for {len(results)} runs", "one label per run")
     if not results:
         return []
     names = tuple(results[0].names)

@@ -197,6 +197,8 @@ def metrics_table(
     -------
     str
     """
+    if len(labels) != len(results):
+        raise ConfigError("labels", f"{len(labels)} labels for {len(results)} runs", "one label per run")
     rows: list[list[str]] = [["status"] + [status(r) for r in results]]
     names: list[str] = []
     for r in results:

@@ -120,7 +120,8 @@ def resolve_fis(spec: str, field: str = "controller.tuner.fis") -> Any:
         if not os.path.exists(spec):
             raise ConfigError(field, f"file not found: {spec!r}", "'paper' or a .fis/.fll path")
         try:  # by content: an edited file is read again, the same file under two paths once
-            key = "sha256:" + file_digest(spec)
+            # the suffix too: it picks the reader (.fis or .fll)
+            key = f"{os.path.splitext(spec)[1].lower()}:sha256:{file_digest(spec)}"
         except OSError:  # unreadable (a folder, no permission): load_fis says why
             key = None
     if key in _FIS_CACHE:

@@ -70,14 +70,23 @@ def render(parts: Sequence[str | Num]) -> str:
 
 
 def tolerances(parts: Sequence[str | Num]) -> list[float | None]:
-    """The tolerance of every number of :func:`render`'s text, in order."""
-    out: list[float | None] = []
+    """The tolerance of every number of :func:`render`'s text, in order.
+
+    Numbers are found in the joined text, as :func:`compare` finds them; a number
+    overlapping a :class:`Num` has that Num's tolerance (so a Num that renders as
+    ``nan``, or joins the text before it, shifts nothing).
+    """
+    spans: list[tuple[int, int, float | None]] = []
+    pos = 0
     for p in parts:
+        width = len(str(p))
         if isinstance(p, Num):
-            out.append(p.tol)
-        else:
-            out += [None] * len(_NUMBER.findall(p))
-    return out
+            spans.append((pos, pos + width, p.tol))
+        pos += width
+    return [
+        next((tol for a, b, tol in spans if a < m.end() and m.start() < b), None)
+        for m in _NUMBER.finditer(render(parts))
+    ]
 
 
 @dataclasses.dataclass(frozen=True)
