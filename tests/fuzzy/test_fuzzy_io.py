@@ -214,3 +214,81 @@ def test_model_errors_without_files():
         paper_fis(defuzzifier="median")
     with pytest.raises(ConfigError, match="no such file"):
         load_fis("/nonexistent/x.fis")
+
+
+BELL_FIS = """[System]
+Name='bell'
+Type='mamdani'
+NumInputs=1
+NumOutputs=1
+NumRules=1
+AndMethod='min'
+OrMethod='max'
+ImpMethod='min'
+AggMethod='max'
+DefuzzMethod='centroid'
+
+[Input1]
+Name='x'
+Range=[0 10]
+NumMFs=1
+MF1='B':'gbellmf',[2 4 6]
+
+[Output1]
+Name='y'
+Range=[0 1]
+NumMFs=1
+MF1='T':'trimf',[0 0.5 1]
+
+[Rules]
+1, 1 (1) : 1
+"""
+
+
+def test_matlab_gbellmf_is_width_slope_centre():
+    """MATLAB's gbellmf [a b c]: mu(x) = 1 / (1 + |(x - c)/a|^(2b)), values by hand."""
+    term = parse_fis(BELL_FIS).inputs[0].terms[0]
+    # a = 2, b = 4, c = 6: |x - 6| / 2 to the 8th power
+    hand = {
+        6.0: 1.0,
+        7.0: 1 / (1 + 0.5**8),
+        8.0: 0.5,
+        4.0: 0.5,
+        10.0: 1 / (1 + 2.0**8),
+        0.0: 1 / (1 + 3.0**8),
+    }
+    xs = np.array(sorted(hand))
+    assert np.allclose(term(xs), [hand[x] for x in xs], rtol=1e-14, atol=0)
+    # and the writer gives back MATLAB's order, not ours
+    assert "MF1='B':'gbellmf',[2 4 6]" in to_fis_text(parse_fis(BELL_FIS))
+
+
+def test_fll_none_operators_are_accepted_when_no_rule_needs_them():
+    """FuzzyLite writes ``none`` for an operator that no rule needs (here: no rule uses ``or``)."""
+    text = to_fll_text(paper_fis())
+    assert "  disjunction: Maximum\n" in text
+    fis = parse_fll(text.replace("  disjunction: Maximum\n", "  disjunction: none\n"))
+    x = np.linspace(-1, 1, 41)
+    a, b = np.meshgrid(x, x)
+    assert np.array_equal(fis.evaluate(a, b), paper_fis().evaluate(a, b))
+
+
+@pytest.mark.parametrize(
+    "old, new, needed",
+    [
+        ("  conjunction: Minimum\n", "  conjunction: none\n", "conjunction"),
+        ("  implication: Minimum\n", "  implication: none\n", "implication"),
+        ("  aggregation: Maximum\n", "  aggregation: none\n", "aggregation"),
+    ],
+)
+def test_fll_none_operator_that_a_rule_needs_is_refused_naming_the_rule(old, new, needed):
+    text = to_fll_text(paper_fis())
+    assert old in text
+    bad = text.replace(old, new)
+    with pytest.raises(FileFormatError) as info:
+        parse_fll(bad)
+    msg = str(info.value)
+    assert f"needs the {needed}" in msg and "rule 'if s is " in msg, msg
+    # the line named is a rule's
+    line = bad.splitlines()[info.value.line - 1]
+    assert line.strip().startswith("rule: if "), (info.value.line, line)

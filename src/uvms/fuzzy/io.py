@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -34,12 +34,16 @@ from uvms.fuzzy.terms import Term
 from uvms.validation import decode_utf8
 
 # ----------------------------------------------------------------- mappings
-_MATLAB_MF = {  # MATLAB name -> (our kind, MATLAB order -> our order)
+# MATLAB name -> (our kind, where each MATLAB parameter goes): MATLAB's parameter i is our
+# parameter order[i].  The reader and the writer both use this one map; a permutation that
+# is not its own inverse (gbellmf's) is where a wrong reading would hide.
+_MATLAB_MF = {
     "trimf": ("triangle", (0, 1, 2)),
     "trapmf": ("trapezoid", (0, 1, 2, 3)),
     "gaussmf": ("gaussian", (1, 0)),  # [sigma c] -> (mean, sigma)
     "gauss2mf": ("gaussian2", (1, 0, 3, 2)),  # [s1 c1 s2 c2] -> (m1, s1, m2, s2)
-    "gbellmf": ("bell", (2, 0, 1)),  # [a b c] -> (center, width, slope)
+    # [a b c] = (width, slope, centre), mu = 1 / (1 + |(x - c)/a|^(2b)) -> (centre, width, slope)
+    "gbellmf": ("bell", (1, 2, 0)),
     "sigmf": ("sigmoid", (1, 0)),  # [a c] -> (center, slope)
     "singletonmf": ("singleton", (0,)),
 }
@@ -630,6 +634,36 @@ def _parse_rule_text(
         raise FileFormatError(path, no, str(exc)) from None
 
 
+def _check_absent_operators(
+    absent: Mapping[str, tuple[str, int]], rules: Sequence[Rule], lines: Sequence[int], path: str
+) -> None:
+    """Refuse an operator given as ``none`` that a rule needs, naming that rule's line."""
+    concluded: dict[str, int] = {}
+    for rule, no in zip(rules, lines, strict=True):
+        text = f"rule {_show(_rule_text(rule), 80)}"
+        for field, connective in (("and_method", "and"), ("or_method", "or")):
+            if field in absent and rule.connective == connective and len(rule.antecedent) > 1:
+                key, at = absent[field]
+                raise FileFormatError(path, no, f"{text} needs the {key}, which line {at} sets to none")
+        if "implication" in absent:
+            key, at = absent["implication"]
+            raise FileFormatError(path, no, f"{text} needs the {key}, which line {at} sets to none")
+        for var, _term in rule.consequent:
+            concluded[var] = concluded.get(var, 0) + 1
+            if "aggregation" in absent and concluded[var] == 2:
+                key, at = absent["aggregation"]
+                raise FileFormatError(
+                    path,
+                    no,
+                    f"{text} is the second on {var!r}: it needs the {key}, which line {at} sets to none",
+                )
+
+
+def _rule_text(rule: Rule) -> str:
+    ant = f" {rule.connective} ".join(f"{v} is {'not ' if neg else ''}{t}" for v, t, neg in rule.antecedent)
+    return f"if {ant} then " + " and ".join(f"{v} is {t}" for v, t in rule.consequent)
+
+
 def parse_fll(text: str, path: str = "<string>") -> FIS:
     """Parse fuzzylite FLL text (Mamdani rule blocks, the terms of :data:`_FLL_TERM`)."""
     opts: dict[str, Any] = {}
@@ -746,10 +780,16 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
     ins = {d["name"]: variable(d) for d in inputs}
     outs = {d["name"]: variable(d) for d in outputs}
 
+    absent: dict[str, tuple[str, int]] = {}  # operators given as `none`: field -> (key, line)
+
     def pick(d: dict[str, Any], key: str, table: dict[str, str], field: str) -> None:
         if key in d:
             no, v = d[key]
             name = v.split()[0] if v else ""
+            if name == "none" and field != "defuzzifier":
+                # FuzzyLite writes `none` for an operator no rule needs; refused below if one does
+                absent.setdefault(field, (key, no))
+                return
             if name not in table:
                 raise FileFormatError(path, no, f"unsupported {key} {_show(v)} (allowed: {', '.join(table)})")
             if field in opts and opts[field] != table[name]:
@@ -789,6 +829,7 @@ def parse_fll(text: str, path: str = "<string>") -> FIS:
     rules = [_parse_rule_text(t, no, path, ins, outs) for no, t in rule_lines]
     if not rules:
         raise FileFormatError(path, last_line, "no rules")
+    _check_absent_operators(absent, rules, [no for no, _ in rule_lines], path)
     try:
         return FIS(inputs=tuple(ins.values()), outputs=tuple(outs.values()), rules=tuple(rules), **opts)
     except ConfigError as exc:
