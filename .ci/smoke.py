@@ -9,8 +9,10 @@ source tree: it must run from a folder outside the clone, with the wheel's
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import tempfile
 from importlib import resources
 from pathlib import Path
 
@@ -49,23 +51,16 @@ def main() -> int:
     print(f"smoke: uvms {uvms.__version__} from {where.parent}")
     print(f"smoke: {len(names)} scenarios and {len(fis_files)} FIS files load")
 
-    def cli(*args: str) -> None:
+    def cli(*args: str, env: dict[str, str] | None = None) -> None:
         print("smoke: uvms", " ".join(args), flush=True)
         # the console script of the venv that runs this check (its bin/ need not be on PATH)
-        subprocess.run([str(Path(sys.executable).with_name("uvms")), *args], check=True)
+        subprocess.run([str(Path(sys.executable).with_name("uvms")), *args], check=True, env=env)
 
     # Once from an empty cache: the wheel alone derives the model (SymPy), generates and
     # compiles its kernels, the FIS kernel and the loop; nothing made by the source tree.
-    import os
-    import tempfile
-
     with tempfile.TemporaryDirectory() as empty:
-        print("smoke: uvms run, from an empty cache", flush=True)
-        env = dict(os.environ, UVMS_CACHE_DIR=empty)
-        argv = ["run", "paper-fig10-calibrated", "--set", "duration=0.2", "--out", str(out / "fresh")]
-        subprocess.run(
-            [str(Path(sys.executable).with_name("uvms")), *argv, "--no-progress"], check=True, env=env
-        )
+        fresh = ["run", "paper-fig10-calibrated", "--set", "duration=0.2", "--out", str(out / "fresh")]
+        cli(*fresh, "--no-progress", env=dict(os.environ, UVMS_CACHE_DIR=empty))
         if not (out / "fresh" / "metrics.json").is_file():
             sys.exit("smoke: uvms run from an empty cache wrote no metrics.json")
     cli("run", "paper-fig10-calibrated", "--out", str(out / "fig10"), "--no-progress")

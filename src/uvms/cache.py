@@ -364,6 +364,7 @@ def load_data(
 
 _NUMBA_DEPS: dict[str, tuple[Dep, ...]] = {}
 _NUMBA_HOOK: list[bool] = []
+_NUMBA_FOLDERS: dict[tuple[str, str, tuple[str, ...]], str | None] = {}
 
 
 def numba_cache_depends_on(module_file: str | os.PathLike[str], deps: Sequence[Dep]) -> bool:
@@ -464,7 +465,11 @@ def _install_numba_locator() -> bool:
                 return None  # not a registered module: Numba's own locators
             try:
                 stamp = (file_digest(real), *_dep_digests(deps))
-                folder = _numba_folder(real, str(py_func.__module__), deps)
+                # one folder per module and content, not one key and probe file per function
+                memo = (real, str(py_func.__module__), stamp)
+                if memo not in _NUMBA_FOLDERS:
+                    _NUMBA_FOLDERS[memo] = _numba_folder(real, memo[1], deps)
+                folder = _NUMBA_FOLDERS[memo]
             except (OSError, ValueError):  # pragma: no cover - a dependency gone
                 return None
             if folder is None:
