@@ -9,6 +9,9 @@
    (compiled code reused from the caches).
 4. ``bluerov2-alpha5-station`` (BlueROV2 Heavy + Reach Alpha 5, 10 DOF on the numeric
    kernel) at L = 1 ms with one RK4 step per period: real-time factor, target >= 60x.
+5. The ocean (issue 15): ``paper-fig11-ocean`` without and with its environment, side by
+   side (target <= 3x), in exact mode, and in waves only; ``paper-8dof-helix`` without and
+   with the ocean (``paper-8dof-helix-ocean``, target >= 100x real time).
 
 Run: ``python benchmarks/bench_sim.py [--numpy-seconds S]`` (S: simulated seconds of
 the NumPy version, default 1; its time is scaled to 10 s).
@@ -109,6 +112,48 @@ def numpy_loop(duration: float) -> tuple[float, np.ndarray]:
     return steps, y
 
 
+def _loop_times(scenario, repeat: int = 7) -> tuple[float, float, object]:
+    """Best and median ``Result.elapsed`` of ``repeat`` runs after a warm-up (and the last run)."""
+    uvms.run(scenario)  # warm-up: compile or load from cache
+    runs = [uvms.run(scenario) for _ in range(repeat)]
+    times = [r.elapsed for r in runs]
+    return min(times), statistics.median(times), runs[-1]
+
+
+def ocean_benchmarks() -> None:
+    """Issue 15: the Fig. 11 study without and with its environment, side by side in one run
+    (target <= 3x), the exact evaluation's cost, and the 8-DOF helix in the ocean (target
+    >= 100x real time)."""
+    calm = uvms.scenarios.load("paper-fig11-ocean").to_dict()
+    for table in ("current", "waves", "morison", "actuators", "sensors"):
+        calm.pop(table)
+    exact = uvms.scenarios.load("paper-fig11-ocean").to_dict()
+    exact["waves"]["evaluation"] = "exact"
+    rows = [
+        ("paper-fig11-ocean without its environment", calm),
+        ("paper-fig11-ocean (64 components, current, thrusters, sensors)", "paper-fig11-ocean"),
+        ("paper-fig11-ocean, exact evaluation", exact),
+        ("paper-fig11-waves (waves only)", "paper-fig11-waves"),
+    ]
+    base = None
+    for label, scenario in rows:
+        tmin, tmed, res = _loop_times(scenario, repeat=7 if "exact" not in label else 2)
+        base = tmin if base is None else base
+        print(
+            f"{label:62s} {res.t.shape[0] - 1:6d} steps: loop {tmin * 1e3:7.2f} ms (median {tmed * 1e3:.2f}); "
+            f"{tmin / base:5.2f}x the study without its environment"
+            + ("" if "(64" not in label else f" (target 3x: {'meets' if tmin / base <= 3.0 else 'MISSES'})")
+        )
+    for name in ("paper-8dof-helix", "paper-8dof-helix-ocean"):
+        tmin, tmed, res = _loop_times(name, repeat=5)
+        rt = res.t[-1] / tmin
+        target = "" if name == "paper-8dof-helix" else f" (target 100x: {'meets' if rt >= 100 else 'MISSES'})"
+        print(
+            f"{name:62s} {res.t.shape[0] - 1:6d} steps: loop {tmin * 1e3:7.2f} ms (median {tmed * 1e3:.2f}); "
+            f"real-time factor {rt:.0f}x{target}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--numpy-seconds", type=float, default=1.0)
@@ -145,6 +190,8 @@ def main() -> None:
         f"real-time factor {best.t[-1] / best.elapsed:.0f}x (target 60x: "
         f"{'meets' if best.t[-1] / best.elapsed >= 60 else 'MISSES'})"
     )
+
+    ocean_benchmarks()
 
     compiled_exact = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "exact"})
     compiled_table = uvms.run("paper-fig10-calibrated", {"controller.tuner.surface": "table"})

@@ -293,4 +293,6 @@ def flatten(metrics: dict[str, Any]) -> dict[str, float | bool | None]:
             out[f"{k}_{name}"] = v
     out["diverged"] = metrics["diverged"]
     out["diverged_at"] = metrics["diverged_at"]
+    if "saturated_fraction" in metrics:  # runs with thrusters (uvms.sim.thrusters)
+        out["saturated_fraction"] = metrics["saturated_fraction"]
     return out

@@ -65,6 +65,12 @@ class BuildContext:
         Number of control periods of the run (samples ``k = 0 .. nsteps``).
     seed : int
         Seed of the run (a part draws its random numbers before the loop, from it).
+    model : Model or None
+        The plant's model (``uvms.model.Model``): the geometry a part may need, e.g. the
+        thrusters' or the strips' (``uvms.model.kinematics.chain_of(model)``).
+    substeps : int
+        RK4 steps per control period: a period's stages sit at ``s = m h`` and
+        ``m h + h/2`` into it, ``h = L / substeps``.
     """
 
     n: int
@@ -72,6 +78,8 @@ class BuildContext:
     L: float
     nsteps: int
     seed: int = 0
+    model: Any = None
+    substeps: int = 4
 
 
 class Layout:
@@ -197,6 +205,48 @@ class Part:
         Compiled code is typed on a float64 vector, so a part without state gets one entry.
         """
         return np.zeros(max(1, self.state_size(ctx.n)))
+
+    def check_setup(self, model: Any, L: float, duration: float, prefix: str) -> None:
+        """Check the part against the run it is in; the scenario loader calls it once.
+
+        The default accepts everything.  A part whose valid values depend on the model, the
+        control period or the duration (a sensor's rate, a thruster layout) overrides it.
+
+        Parameters
+        ----------
+        model : Model
+            The plant's model.
+        L : float
+            Control period [s].
+        duration : float
+            Simulated time [s].
+        prefix : str
+            Dotted table name for error messages.
+
+        Raises
+        ------
+        ConfigError
+            Naming the key that does not fit.
+        """
+        return
+
+    def record_columns(self, ctx: BuildContext) -> tuple[str, ...]:
+        """Names of the state entries the loop records at every recorded sample.
+
+        The loop copies the first ``len(columns)`` entries of the part's discrete state
+        into the run's time series (``Result.parts``), so a part puts what it wants
+        recorded at the start of its :attr:`layout`.  Default: nothing.
+
+        Parameters
+        ----------
+        ctx : BuildContext
+            The run.
+
+        Returns
+        -------
+        tuple of str
+        """
+        return ()
 
     def pack(self, ctx: BuildContext) -> tuple[np.ndarray, ...]:
         """The part's parameters as a tuple of contiguous arrays for one run.

@@ -446,6 +446,7 @@ SHAPES = {
     "per_dof": "a number for every coordinate, or a list of n numbers",
     "list": "a list of numbers, one range per entry",
     "choice": "one of the listed strings",
+    "boolean": "true or false",
     "text": "a string",
     "coordinates": "a list of coordinate names",
     "expression": "a string: an expression in t whose values must lie in the range",
@@ -505,6 +506,12 @@ class Spec:
             return tuple(r.check(f"{field}[{i}]", x) for i, (x, r) in enumerate(zip(v, ranges, strict=True)))
         if self.shape == "choice":
             return check_choice(field, value, self.choices)
+        if self.shape == "boolean":
+            if not isinstance(value, bool):
+                raise ConfigError(
+                    field, f"must be true or false, got {type_name(value)} {value!r}", "true, false"
+                )
+            return value
         if self.shape == "text":
             if not isinstance(value, str):
                 raise ConfigError(field, f"must be a string, got {type_name(value)} {value!r}")

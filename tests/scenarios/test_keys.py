@@ -37,9 +37,22 @@ CROSS_KEY = {
 }
 
 
+#: Thruster keys need a model with thrusters (the paper's models have none).
+THRUSTER_MODEL = "bluerov2-heavy-alpha5"
+# an upper bound of the current must exceed its lower bound (whose default is the range's end)
+for _k in ("speed_max", "heading_max", "elevation_max"):
+    CROSS_KEY[(f"current.{_k}", "")] = "must be greater than"
+CROSS_KEY[("current.profile.z_bed", "")] = "must lie below z_ref"
+# a sensor channel's rate must be at least 1/duration: the smallest values of its range fail it
+for _ch in ("position", "depth", "attitude", "velocity", "joints", "joint_rates"):
+    CROSS_KEY[(f"noise.{_ch}.rate", "")] = "slower than 1/duration"
+
+
 def _case(row):
     when = dict(row.when)
     model = when.get("plant.model", "")
+    if when.get("actuator.type") == "thrusters":
+        model = THRUSTER_MODEL
     over = {k: v for k, v in row.when if k != "plant.model"}
     if model in ("", "paper-4dof"):
         return BASE4, over, 4, model

@@ -125,7 +125,7 @@ def test_lag_from_a_scenario_and_its_limits():
         uvms.scenarios.load("paper-fig10", {"actuator.type": "first-order", "actuator.time_constant": 0.0})
     with pytest.raises(ConfigError, match=r"^actuator.type: unknown actuator 'x'"):
         uvms.scenarios.load("paper-fig10", {"actuator.type": "x"})
-    assert set(ACTUATORS) == {"ideal", "first-order"}
+    assert set(ACTUATORS) == {"ideal", "first-order", "thrusters"}
 
 
 def _gappy_fis() -> FIS:

@@ -228,10 +228,11 @@ def test_the_drop_changes_payload_mass_at_the_scheduled_time():
 
 
 def test_reproduce_runs_the_studies_in_their_own_section(short_runs, tmp_path):
+    from uvms.analysis.ocean_studies import OCEAN_STUDIES
     from uvms.analysis.reproduce import PAPER_RUNS, REPRODUCE_RUNS, build_report
     from uvms.analysis.studies import STUDIES_3D
 
-    assert STUDIES_3D == STUDIES and REPRODUCE_RUNS == PAPER_RUNS + STUDIES
+    assert STUDIES_3D == STUDIES and REPRODUCE_RUNS == PAPER_RUNS + STUDIES + OCEAN_STUDIES
     paths = build_report(dict(short_runs), tmp_path, animations=False)
     md = paths["markdown"].read_text()
     section = md[md.index("## 3-D studies (beyond the paper)") :]

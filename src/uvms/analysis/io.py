@@ -14,6 +14,11 @@ A run folder holds three files (and the figures, written by ``uvms.analysis.plot
 ``scenario.toml``
     The resolved scenario (``result.scenario``) and a ``[versions]`` table with the
     versions of uvms, numpy, scipy, numba, matplotlib and Python that produced the run.
+``signals.csv`` (only for a run with sensors, actuators or an environment that record)
+    ``t``, then ``qm_<dof>`` and ``qdm_<dof>`` (what the controller measured),
+    ``taua_<dof>`` (the generalized force the actuators delivered), then every recorded
+    part signal by its name (``environment.eta``, ``actuator.thrust.<name>``, ...;
+    docs/environment.md).
 
 Every file is written to a temporary name in the same folder and moved into place with
 :func:`os.replace`, so an interrupted write never leaves a half-written file and never
@@ -45,6 +50,7 @@ from uvms.fileio import write_bytes_atomic as write_bytes_atomic
 from uvms.fileio import write_text_atomic as write_text_atomic
 
 TIMESERIES = "timeseries.csv"
+SIGNALS = "signals.csv"
 METRICS = "metrics.json"
 SCENARIO = "scenario.toml"
 
@@ -97,6 +103,10 @@ class RunData:
         Package versions that produced the run.
     path : Path or None
         Folder the run was read from.
+    q_meas, qd_meas, tau_applied : ndarray (K, n) or None
+        Measured state and delivered force, from ``signals.csv`` when the run has one.
+    signals : dict of str to ndarray (K,)
+        The parts' recorded signals (``signals.csv``).
     """
 
     names: tuple[str, ...]
@@ -109,6 +119,10 @@ class RunData:
     scenario: dict[str, Any] = field(default_factory=dict)
     versions: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
+    q_meas: np.ndarray | None = None
+    qd_meas: np.ndarray | None = None
+    tau_applied: np.ndarray | None = None
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def e(self) -> np.ndarray:
@@ -429,10 +443,85 @@ def write_run(result: ResultLike, out_dir: str | os.PathLike[str]) -> dict[str, 
     # fails before any file of the run has been replaced.
     toml_text = dumps_toml(scenario_doc)
     json_text = json.dumps(_json_safe(metrics), indent=2, allow_nan=False) + "\n"
+    signals = _signal_table(result)
     paths = {"timeseries": write_timeseries(result, out / TIMESERIES)}
+    if signals is not None:
+        header, table = signals
+        with atomic_path(out / SIGNALS) as tmp:
+            np.savetxt(tmp, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+        paths["signals"] = out / SIGNALS
     paths["metrics"] = write_text_atomic(out / METRICS, json_text)
     paths["scenario"] = write_text_atomic(out / SCENARIO, toml_text)
+    if signals is None and (out / SIGNALS).exists():
+        (out / SIGNALS).unlink()  # a previous run's: it would not belong to this one
     return paths
+
+
+def _signal_table(result: ResultLike) -> tuple[list[str], np.ndarray] | None:
+    """The ``signals.csv`` table of a run, or ``None`` when it has nothing beyond the time series."""
+    names = tuple(result.names)
+    t = np.asarray(result.t, dtype=np.float64)
+    parts: dict[str, np.ndarray] = dict(getattr(result, "signals", None) or {})
+    blocks: list[Any] = [getattr(result, a, None) for a in ("q_meas", "qd_meas", "tau_applied")]
+    qd = getattr(result, "qd", None)
+    same = blocks[0] is None or (
+        np.array_equal(blocks[0], result.q, equal_nan=True)
+        and (blocks[2] is None or np.array_equal(blocks[2], result.tau, equal_nan=True))
+        and (blocks[1] is None or qd is None or np.array_equal(blocks[1], qd, equal_nan=True))
+    )
+    if not parts and same:
+        return None
+    header = ["t"]
+    data = [t[:, None]]
+    for prefix, block in zip(("qm_", "qdm_", "taua_"), blocks, strict=True):
+        arr = np.full((t.shape[0], len(names)), np.nan) if block is None else np.asarray(block, float)
+        header += [f"{prefix}{n}" for n in names]
+        data.append(arr.reshape(t.shape[0], len(names)))
+    for key in sorted(parts):
+        header.append(key)
+        data.append(np.asarray(parts[key], dtype=np.float64).reshape(-1, 1))
+    return header, np.hstack(data)
+
+
+def read_signals(path: str | os.PathLike[str], names: tuple[str, ...]) -> dict[str, Any]:
+    """Read ``signals.csv``: ``{"q_meas", "qd_meas", "tau_applied", "signals"}``.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    names : tuple of str
+        The run's degree-of-freedom names (from ``timeseries.csv``).
+
+    Returns
+    -------
+    dict
+    """
+    path = Path(path)
+    try:
+        with path.open(encoding="utf-8") as fh:
+            header = fh.readline().strip().split(",")
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
+    except OSError as exc:
+        raise FileFormatError(str(path), None, f"cannot read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise FileFormatError(str(path), None, f"not a numeric table: {exc}") from None
+    n = len(names)
+    expected = ["t"] + [f"{p}{d}" for p in ("qm_", "qdm_", "taua_") for d in names]
+    if header[: len(expected)] != expected:
+        raise FileFormatError(
+            str(path), 1, f"unexpected columns {header[: len(expected)]}; expected {expected}"
+        )
+    if table.size == 0:
+        table = np.empty((0, len(header)))
+    if table.shape[1] != len(header):
+        raise FileFormatError(str(path), 2, f"rows have {table.shape[1]} values, header {len(header)}")
+    return {
+        "q_meas": table[:, 1 : 1 + n],
+        "qd_meas": table[:, 1 + n : 1 + 2 * n],
+        "tau_applied": table[:, 1 + 2 * n : 1 + 3 * n],
+        "signals": {key: table[:, i] for i, key in enumerate(header) if i >= len(expected)},
+    }
 
 
 def read_timeseries(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], dict[str, np.ndarray]]:
@@ -508,6 +597,7 @@ def read_run(run_dir: str | os.PathLike[str]) -> RunData:
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(str(folder / SCENARIO), None, str(exc)) from None
     versions = scenario.pop("versions", {})
+    extra = read_signals(folder / SIGNALS, names) if (folder / SIGNALS).is_file() else {}
     return RunData(
         names=names,
         t=cols["t"],
@@ -519,4 +609,5 @@ def read_run(run_dir: str | os.PathLike[str]) -> RunData:
         scenario=scenario,
         versions=versions,
         path=folder,
+        **extra,
     )

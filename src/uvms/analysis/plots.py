@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from uvms.analysis.io import ResultLike, angular_flags, atomic_path
+from uvms.analysis.plots_env import environment_figures
 from uvms.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -179,7 +180,9 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
     -------
     dict
         ``{stem: Figure}`` for ``tracking``, ``errors``, ``tau``, ``kfuzz`` when the run
-        has fuzzy gains and ``path`` when its model moves in space (``is_spatial``).
+        has fuzzy gains, ``path`` when its model moves in space (``is_spatial``), and
+        ``ocean``, ``thrusters``, ``measured`` when it recorded their signals
+        (``uvms.analysis.plots_env``).
     """
     names = tuple(result.names)
     angular = angular_flags(result)
@@ -211,6 +214,7 @@ def run_figures(result: ResultLike, title: str = "") -> dict[str, Figure]:
         figs[stem] = fig
     if is_spatial(result):
         figs["path"] = path_figure(result, title)
+    figs.update(environment_figures(result, title))
     return figs
 
 

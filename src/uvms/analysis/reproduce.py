@@ -24,6 +24,7 @@ import numpy as np
 
 from uvms.analysis.doc import Document
 from uvms.analysis.io import ResultLike, package_versions, write_text_atomic
+from uvms.analysis.ocean_studies import OCEAN_STUDIES, ocean_section
 from uvms.analysis.report import (
     ACCEPTABLE_RMSE,
     _flatten,
@@ -54,8 +55,10 @@ PAPER_RUNS = (
 )
 
 #: Shipped scenarios that ``uvms reproduce`` runs, in report order: the paper's, then the
-#: 3-D studies beyond the paper (``uvms.analysis.studies.STUDIES_3D``).
-REPRODUCE_RUNS = PAPER_RUNS + STUDIES_3D
+#: 3-D studies beyond the paper (``uvms.analysis.studies.STUDIES_3D``), then the ocean
+#: studies (``uvms.analysis.ocean_studies.OCEAN_STUDIES``; the robustness table's runs are
+#: made from the first of them: ``robustness_scenarios``).
+REPRODUCE_RUNS = PAPER_RUNS + STUDIES_3D + OCEAN_STUDIES
 
 #: Extra run of ``uvms reproduce`` that isolates the effect of L: (run name, scenario,
 #: overrides) — the calibrated Fig. 10 set (no disturbance) at Fig. 11's sample time.
@@ -450,7 +453,17 @@ def build_report(
     out = Path(out_dir)
     figures = figures or {}
     failures = failures or {}
-    # The 3-D studies have their own section; everything before it is the paper's.
+
+    # The 3-D studies and the ocean have their own sections; everything before is the paper's.
+    def is_ocean(name: str) -> bool:
+        return name in OCEAN_STUDIES or name.startswith("robust-")
+
+    ocean_runs = {k: v for k, v in runs.items() if is_ocean(k)}
+    ocean_figures = {k: v for k, v in figures.items() if is_ocean(k)}
+    ocean_failures = {k: v for k, v in failures.items() if is_ocean(k)}
+    runs = {k: v for k, v in runs.items() if not is_ocean(k)}
+    figures = {k: v for k, v in figures.items() if not is_ocean(k)}
+    failures = {k: v for k, v in failures.items() if not is_ocean(k)}
     studies = {k: v for k, v in runs.items() if k in STUDIES_3D}
     study_figures = {k: v for k, v in figures.items() if k in STUDIES_3D}
     study_failures = {k: v for k, v in failures.items() if k in STUDIES_3D}
@@ -551,6 +564,8 @@ def build_report(
                 _add_animation(part, name, studies[name], out)
 
         studies_section(doc, studies, study_figures, study_failures, animation)
+    if ocean_runs or ocean_failures:
+        ocean_section(doc, ocean_runs, ocean_figures, ocean_failures)
 
     md = write_text_atomic(out / "report.md", doc.to_markdown(out))
     page = write_text_atomic(out / "report.html", doc.to_html())

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from uvms.analysis.ocean_studies import OCEAN_STUDIES, robustness_scenarios
 from uvms.analysis.reproduce import L_ABLATION as ABLATION
 from uvms.analysis.reproduce import REPRODUCE_RUNS
 from uvms.errors import ConfigError
@@ -61,13 +62,13 @@ def check_overrides(items: Sequence[str] | None) -> list[str]:
     return out
 
 
-def load_scenario(scenario: str, overrides: Sequence[str]) -> Scenario:
+def load_scenario(scenario: str | Mapping[str, Any], overrides: Sequence[str]) -> Scenario:
     """Load, validate and override a scenario without running it.
 
     Parameters
     ----------
-    scenario : str
-        Shipped name or path to a TOML file.
+    scenario : str or mapping
+        Shipped name, path to a TOML file, or a scenario dict.
     overrides : sequence of str
         ``key=value`` items.
 
@@ -294,7 +295,15 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from uvms.analysis.reproduce import build_report
 
     overrides = check_overrides(args.overrides)
-    plan: list[tuple[str, str, list[str]]] = [(name, name, []) for name in REPRODUCE_RUNS] + [ABLATION]
+    plan: list[tuple[str, Any, list[str]]] = [(name, name, []) for name in REPRODUCE_RUNS] + [ABLATION]
+    # the robustness table's runs: the ocean study's controllers with and without its ocean
+    try:
+        ocean = load_scenario(OCEAN_STUDIES[0], overrides).to_dict()
+    except ConfigError as exc:
+        if exc.field != "scenario":
+            raise
+    else:
+        plan += [(name, sc, []) for name, sc in robustness_scenarios(ocean)]
     if args.only:
         known = [p[0] for p in plan]
         for name in args.only:

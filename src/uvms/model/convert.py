@@ -168,6 +168,10 @@ def from_paper4(params: Any) -> ChainSystem:
             inertia=_mat(rod_inertia(val["m_l"], seg)),
             volume=math.pi * (dia / 2.0) ** 2 * l_l,
             center_of_buoyancy=_vec(seg / 2.0),
+            # The link's drag is the paper's law on the joint rate (`general` below), so its
+            # cylinder has no drag coefficient here: it gives the ocean's Morison loads
+            # their geometry (uvms.ocean), and nothing in still water.
+            strips=(Strip(ZERO, _vec(seg), dia, 0.0, 5),),
         ),
     )
     names = ("x", "z", "pitch", "joint")

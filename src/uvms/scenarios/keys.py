@@ -97,9 +97,37 @@ def key_table() -> tuple[KeyRow, ...]:
     rows += _part_rows("controller.tuner", TUNERS)
     for table in ("disturbance", "noise", "actuator"):
         rows += _type_rows(table)
+    rows += _ocean_rows()
     rows += [KeyRow(f"sim.{k}", s) for k, s in SIM_SPECS.items()]
     rows += [KeyRow(f"metrics.{k}", s) for k, s in METRIC_SPECS.items()]
     return tuple(rows)
+
+
+def _ocean_rows() -> list[KeyRow]:
+    """``[current]``, ``[current.profile]``, ``[waves]`` and ``[morison]`` (docs/environment.md)."""
+    from uvms.ocean import current as cur
+    from uvms.ocean import environment as env
+
+    rows = [KeyRow("current.type", cur.CURRENT_KEYS["type"])]
+    for typ in cur.CURRENT_TYPES:
+        when = (("current.type", typ),)
+        specs = {**cur.CURRENT_KEYS, **(cur.GAUSS_MARKOV_KEYS if typ == "gauss-markov" else {})}
+        rows += [KeyRow(f"current.{k}", s, when) for k, s in specs.items() if k != "type"]
+    const = (("current.type", "constant"),)
+    rows.append(
+        KeyRow("current.profile.type", Spec("choice", choices=cur.PROFILE_TYPES, default="uniform"), const)
+    )
+    for typ, specs in cur.PROFILE_KEYS.items():
+        pwhen: tuple[tuple[str, str], ...] = (*const, ("current.profile.type", typ))
+        # the table's lists have any length (and the depths must increase): documented in
+        # docs/environment.md and checked by the current's own tests, not drawn from here
+        rows += [KeyRow(f"current.profile.{k}", s, pwhen) for k, s in specs.items() if s.shape != "list"]
+    rows.append(KeyRow("waves.type", env.WAVE_SPECS["type"]))
+    for typ in env.WAVE_TYPES:
+        when = (("waves.type", typ),)
+        rows += [KeyRow(f"waves.{k}", s, when) for k, s in env.wave_keys(typ).items() if k != "type"]
+    rows += [KeyRow(f"morison.{k}", s, const) for k, s in env.MORISON_SPECS.items()]
+    return rows
 
 
 def table_json() -> str:
@@ -219,6 +247,8 @@ def inside(spec: Spec, n: int) -> list[Any]:
         return [[r[0] for r in rows], [r[-1] for r in rows]]
     if spec.shape == "choice":
         return list(spec.choices)
+    if spec.shape == "boolean":
+        return [True, False]
     if spec.shape == "text":
         return ["x", "a name with spaces"]
     if spec.shape == "expression":
@@ -271,6 +301,8 @@ def outside(spec: Spec, n: int) -> list[Any]:
         return out
     if spec.shape == "choice":
         return ["no-such-choice", "", 1, [spec.choices[0]], {"type": spec.choices[0]}, True]
+    if spec.shape == "boolean":
+        return ["yes", 1, 0.0, [True], {"a": True}]
     if spec.shape == "text":
         return [1, [], {"a": 1}, True]
     if spec.shape == "expression":

@@ -19,7 +19,16 @@ table           kind        registry
 ``[noise]``     sensor      :data:`uvms.sim.SENSORS`
 ``[actuator]``  actuator    :data:`uvms.sim.ACTUATORS`
 ``[disturbance]`` environment :data:`uvms.sim.ENVIRONMENTS`
+``[current]``,  environment ``uvms.ocean.environment.Ocean`` (with the
+``[waves]``,                ``[disturbance]``, when given)
+``[morison]``
 =============== =========== ==============================================
+
+``[actuators]`` and ``[sensors]`` are the tables of the thrusters
+(``type = "thrusters"``, the default there) and of the sensor channels
+(``type = "channels"``): the same parts as ``[actuator]`` and ``[noise]`` with those
+types, under the names the environment's documentation uses (docs/environment.md); a
+scenario gives one table of each pair.
 """
 
 from __future__ import annotations
@@ -52,9 +61,18 @@ TOP_KEYS = (
     "disturbance",
     "noise",
     "actuator",
+    "actuators",
+    "sensors",
+    "current",
+    "waves",
+    "morison",
     "sim",
     "metrics",
 )
+#: Tables that alias a part table with another default type: alias -> (table, default type).
+ALIASES = {"actuators": ("actuator", "thrusters"), "sensors": ("noise", "channels")}
+#: The ocean's tables (any of them makes the environment the ocean).
+OCEAN_TABLES = ("current", "waves", "morison")
 
 #: Tables holding one part each: table -> (registry, default type).
 PART_TABLES: dict[str, tuple[Registry[Any], str]] = {
@@ -163,6 +181,43 @@ def _part_table(raw: dict[str, Any], table: str, n: int) -> tuple[dict[str, Any]
     return resolved, cls.from_config(resolved, n, table)
 
 
+def _aliased_part(raw: dict[str, Any], alias: str, n: int) -> tuple[str, dict[str, Any], Part]:
+    """The part of ``[alias]`` when given (``[actuators]``, ``[sensors]``), else of its table."""
+    table, default = ALIASES[alias]
+    if alias not in raw:
+        return (table, *_part_table(raw, table, n))
+    # a resolved scenario holds every table: the plain one at its default type is no conflict
+    if table in raw and raw[table] not in ({}, {"type": PART_TABLES[table][1]}):
+        raise ConfigError(alias, f"and [{table}] are both given", "one of them (the same part)")
+    registry, _ = PART_TABLES[table]
+    cfg = {"type": default, **_table(raw, alias)}
+    cls = registry.get(cfg["type"], f"{alias}.type")
+    resolved = cls.resolve(cfg, n, alias)
+    return alias, resolved, cls.from_config(resolved, n, alias)
+
+
+def _ocean(raw: dict[str, Any], out: dict[str, Any], disturbance: Part) -> Part:
+    """The ocean environment of ``[current]``, ``[waves]`` and ``[morison]`` (with ``Q_d``)."""
+    from uvms.ocean.current import CurrentSpec
+    from uvms.ocean.environment import MORISON_SPECS, Ocean, Waves
+
+    cur = wav = None
+    if "current" in raw:
+        cur = CurrentSpec.from_config(_table(raw, "current"), "current")
+        out["current"] = cur.to_dict()
+    if "waves" in raw:
+        wav = Waves.from_config(_table(raw, "waves"), "waves")
+        out["waves"] = dict(wav.table)
+    mor = {**{k: s.default for k, s in MORISON_SPECS.items()}, **_table(raw, "morison")}
+    _keys(mor, tuple(MORISON_SPECS), "morison")
+    mor = {k: MORISON_SPECS[k].check(f"morison.{k}", v) for k, v in mor.items()}
+    if "morison" in raw:
+        out["morison"] = mor
+    if cur is None and wav is None:
+        raise ConfigError("morison", "is given without a flow to act with", "a [current] or [waves] table")
+    return Ocean(current=cur, waves=wav, cd=mor["cd"], ca=mor["ca"], disturbance=disturbance)
+
+
 def _sim(raw: dict[str, Any]) -> dict[str, Any]:
     d = {**DEFAULTS["sim"], **_table(raw, "sim")}
     _keys(d, tuple(DEFAULTS["sim"]), "sim")
@@ -224,8 +279,12 @@ def resolve(raw: dict[str, Any]) -> tuple[dict[str, Any], Setup]:
     out["reference"], reference = _part_table(raw, "reference", n)
     out["controller"], controller, tuner = _controller(raw, n)
     out["disturbance"], environment = _part_table(raw, "disturbance", n)
-    out["noise"], sensor = _part_table(raw, "noise", n)
-    out["actuator"], actuator = _part_table(raw, "actuator", n)
+    if any(t in raw for t in OCEAN_TABLES):
+        environment = _ocean(raw, out, environment)
+    sensor_table, out_sensor, sensor = _aliased_part(raw, "sensors", n)
+    out[sensor_table] = out_sensor
+    actuator_table, out_actuator, actuator = _aliased_part(raw, "actuators", n)
+    out[actuator_table] = out_actuator
     out["sim"] = _sim(raw)
     out["metrics"] = _metrics(raw, n)
     L = float(out["controller"]["L"])
@@ -238,6 +297,15 @@ def resolve(raw: dict[str, Any]) -> tuple[dict[str, Any], Setup]:
         n, L, out["duration"], out["sim"]["record_every"], noisy=getattr(sensor, "draws_noise", False)
     )
     plant.check_schedules(out["duration"], L, out["sim"]["substeps"])
+    # the parts against the model, the period and the duration (a sensor's rate, thrusters)
+    ocean_prefix = next((t for t in OCEAN_TABLES if t in raw), "disturbance")
+    for part, prefix in (
+        (reference, "reference"),
+        (sensor, sensor_table),
+        (actuator, actuator_table),
+        (environment, ocean_prefix),
+    ):
+        part.check_setup(plant.model, L, out["duration"], prefix)
     system = ClosedLoop(
         plant=plant,
         controller=controller,

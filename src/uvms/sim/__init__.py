@@ -5,8 +5,10 @@
 - :func:`simulate` — run it for a duration with :class:`SimOptions`;
 - :class:`Result` — arrays, metrics and the divergence status of a run;
 - the registries of the part kinds this package defines: :data:`REFERENCES`,
-  :data:`SENSORS`, :data:`ACTUATORS`, :data:`ENVIRONMENTS` (controllers and
-  tuners are in :mod:`uvms.control`).
+  :data:`SENSORS` (with the sensor channels of ``uvms.sim.sensor_channels``),
+  :data:`ACTUATORS` (with the thrusters of ``uvms.sim.thrusters``),
+  :data:`ENVIRONMENTS` (controllers and tuners are in :mod:`uvms.control`; the ocean is
+  ``uvms.ocean``).
 
 A scenario is run by :func:`uvms.run` (:mod:`uvms.runner`).
 """
@@ -16,6 +18,7 @@ from uvms.sim.actuators import ACTUATORS, IdealActuator
 from uvms.sim.environment import ENVIRONMENTS, NoEnvironment, SineDisturbance
 from uvms.sim.plant import Plant
 from uvms.sim.references import REFERENCES, ComponentsReference, PaperReference, RowsReference, reference_rows
+from uvms.sim.sensor_channels import Channel, ChannelSensor
 from uvms.sim.sensors import SENSORS, ExactSensor, GaussianNoise
 from uvms.sim.simulator import (
     MAX_PERIODS,
@@ -26,6 +29,7 @@ from uvms.sim.simulator import (
     check_run_size,
     simulate,
 )
+from uvms.sim.thrusters import Thrusters
 
 __all__ = [
     "MAX_PERIODS",
@@ -35,6 +39,8 @@ __all__ = [
     "ENVIRONMENTS",
     "REFERENCES",
     "SENSORS",
+    "Channel",
+    "ChannelSensor",
     "ClosedLoop",
     "ComponentsReference",
     "ExactSensor",
@@ -48,6 +54,7 @@ __all__ = [
     "RowsReference",
     "SimOptions",
     "SineDisturbance",
+    "Thrusters",
     "reference_rows",
     "simulate",
 ]

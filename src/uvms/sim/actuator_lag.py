@@ -25,7 +25,7 @@ import numpy as np
 
 from uvms.cache import numba_cache_depends_on
 from uvms.parts import BuildContext, Layout, PerDof
-from uvms.sim.actuators import ACTUATORS, Actuator
+from uvms.sim.actuators import ACTUATORS, Actuator, ideal_begin
 from uvms.validation import Range
 
 __all__ = ["FirstOrderLag", "lag_commit", "lag_output"]
@@ -37,7 +37,13 @@ numba_cache_depends_on(__file__, ())
 
 @nb.njit(cache=True, inline="always")
 def lag_output(
-    ap: tuple[np.ndarray, ...], as_: np.ndarray, tau: np.ndarray, s: float, out: np.ndarray
+    ap: tuple[np.ndarray, ...],
+    as_: np.ndarray,
+    tau: np.ndarray,
+    s: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    out: np.ndarray,
 ) -> None:
     """``out_i = τ_i + (τ_a,i − τ_i) e^(−s/T_i)`` with ``τ_a`` the state at the period start."""
     inv_T = ap[0]
@@ -69,6 +75,7 @@ class FirstOrderLag(Actuator):
         "time_constant": PerDof("time_constant", 0.05, Range(low=0.0, low_open=True, unit="s"))
     }
     layout: ClassVar[Layout] = Layout(applied=lambda n: n)
+    begin: ClassVar[Any] = ideal_begin
     output: ClassVar[Any] = lag_output
     commit: ClassVar[Any] = lag_commit
 

@@ -4,8 +4,15 @@
 - ``"sine"``: the paper's disturbance ``Q_d,i(t) = a_i sin(2π f_i t + ϕ_i)`` (Eq. 36),
   which enters as ``M q̈ + C + D + h = τ − Q_d``.
 
-Compiled signature: ``environment_force(ep, es, t, q, qd, tau)``: subtracts the
-environment's generalized force from ``tau`` (the torque acting on the plant) in place.
+Compiled signatures::
+
+    environment_begin(ep, es, k, t, L, q, qd)      once per control period, before the plant
+    environment_force(ep, es, t, s, q, qd, tau)    at every RK4 stage (time t, s into the
+                                                   period, state q, qd): subtracts the
+                                                   environment's generalized force from tau
+                                                   (the force acting on the plant) in place
+
+The ocean (currents and waves, :mod:`uvms.ocean.environment`) is an environment too.
 """
 
 from __future__ import annotations
@@ -21,14 +28,22 @@ from uvms.cache import numba_cache_depends_on
 from uvms.parts import BuildContext, Part, PerDof, Registry
 from uvms.validation import Range
 
-__all__ = ["Environment", "ENVIRONMENTS", "NoEnvironment", "SineDisturbance", "no_force", "sine_force"]
+__all__ = [
+    "Environment",
+    "ENVIRONMENTS",
+    "NoEnvironment",
+    "SineDisturbance",
+    "no_begin",
+    "no_force",
+    "sine_force",
+]
 
 
 class Environment(Part):
     """Base class of the environment parts: ``force`` is the compiled ``environment_force``."""
 
     kind: ClassVar[str] = "environment"
-    stages: ClassVar[dict[str, str]] = {"environment_force": "force"}
+    stages: ClassVar[dict[str, str]] = {"environment_begin": "begin", "environment_force": "force"}
 
 
 #: Registry of ``disturbance.type`` names.
@@ -40,8 +55,22 @@ numba_cache_depends_on(__file__, ())
 
 
 @nb.njit(cache=True, inline="always")
+def no_begin(
+    ep: tuple[np.ndarray, ...], es: np.ndarray, k: int, t: float, L: float, q: np.ndarray, qd: np.ndarray
+) -> None:
+    """No periodic update."""
+    return
+
+
+@nb.njit(cache=True, inline="always")
 def no_force(
-    ep: tuple[np.ndarray, ...], es: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+    ep: tuple[np.ndarray, ...],
+    es: np.ndarray,
+    t: float,
+    s: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
 ) -> None:
     """Nothing acts on the plant besides ``tau``."""
     return
@@ -49,7 +78,13 @@ def no_force(
 
 @nb.njit(cache=True, inline="always")
 def sine_force(
-    ep: tuple[np.ndarray, ...], es: np.ndarray, t: float, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+    ep: tuple[np.ndarray, ...],
+    es: np.ndarray,
+    t: float,
+    s: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
 ) -> None:
     """``tau_i -= a_i sin(2π f_i t + ϕ_i)``; rows of ``ep[0]`` are ``(a, f [Hz], ϕ)``."""
     dist, active = ep
@@ -64,6 +99,7 @@ class NoEnvironment(Environment):
     """No disturbance."""
 
     type_name: ClassVar[str] = "none"
+    begin: ClassVar[Any] = no_begin
     force: ClassVar[Any] = no_force
 
 
@@ -89,6 +125,7 @@ class SineDisturbance(Environment):
         "phase": PerDof("phase", 0.0, Range(unit="rad")),
     }
 
+    begin: ClassVar[Any] = no_begin
     force: ClassVar[Any] = sine_force
 
     amplitude: tuple[float, ...] = ()

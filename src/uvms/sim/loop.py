@@ -9,12 +9,15 @@ One control period ``[t_k, t_k + L)``, ``t_k = k L``, ``k = 0 .. nsteps``::
                    g_i = tuner_kernel(td[i], x[i])        one gain per coordinate
                    (td[0] for every i when the kernel has no state: TUNER_SHARED)
     controller_step(cp, cs, k, t, L, q_m, q̇_m, q_d, q̇_d, q̈_d, M̂, n̂, g, τ)
-    record every `record_every` samples
+    actuator_begin(ap, as, k, t, L, q, q̇, τ)              periodic update: e.g. allocation
+    environment_begin(ep, es, k, t, L, q, q̇)              periodic update: e.g. wave kinematics
+    record every `record_every` samples (with the first entries of the sensor's, the
+    actuator's and the environment's states: ``Part.record_columns``)
     plant over the period, τ held (zero-order hold): RK4 with `substeps` steps, and at
-    every stage, at time t and s = t − t_k into the period:
+    every stage, at time t and s = t − t_k into the period, state (q, q̇):
         p[i] = schedule_i(t)                               the plant's parameter schedules
-        actuator_output(ap, as, τ, s, τ_a)                 commanded -> applied torque
-        environment_force(ep, es, t, q, q̇, τ_a)            subtracts Q_d(t) (Eq. 36)
+        actuator_output(ap, as, τ, s, q, q̇, τ_a)           commanded -> delivered force
+        environment_force(ep, es, t, s, q, q̇, τ_a)         subtracts the environment's load
         forward_dynamics(q, q̇, τ_a, p, q̈)                 the model kernel
     actuator_commit(ap, as, τ, L)                          the actuator's state at t_k + L
 
@@ -60,8 +63,10 @@ if TYPE_CHECKING:  # module-level numba.njit functions once bound (signatures ab
     tuner_features: Callable[..., None]
     tuner_kernel: Callable[..., float]
     controller_step: Callable[..., None]
+    actuator_begin: Callable[..., None]
     actuator_output: Callable[..., None]
     actuator_commit: Callable[..., None]
+    environment_begin: Callable[..., None]
     environment_force: Callable[..., None]
     forward_dynamics: Callable[..., None]
     mass_matrix: Callable[..., None]
@@ -74,8 +79,10 @@ else:
     tuner_features = None
     tuner_kernel = None
     controller_step = None
+    actuator_begin = None
     actuator_output = None
     actuator_commit = None
+    environment_begin = None
     environment_force = None
     forward_dynamics = None
     mass_matrix = None
@@ -90,8 +97,10 @@ STAGES = (
     "tuner_features",
     "tuner_kernel",
     "controller_step",
+    "actuator_begin",
     "actuator_output",
     "actuator_commit",
+    "environment_begin",
     "environment_force",
     "forward_dynamics",
     "mass_matrix",
@@ -143,8 +152,8 @@ def accel(
     p, sidx, sb, sops, sconst, stack = plant[0]
     for j in range(sidx.shape[0]):
         p[sidx[j]] = eval_program(sops, sconst, sb[j], sb[j + 1], t, stack)
-    actuator_output(actuator[0], actuator[1], tau, s, taue)
-    environment_force(environment[0], environment[1], t, q, qd, taue)
+    actuator_output(actuator[0], actuator[1], tau, s, q, qd, taue)
+    environment_force(environment[0], environment[1], t, s, q, qd, taue)
     forward_dynamics(q, qd, taue, p, out)
 
 
@@ -162,7 +171,7 @@ def run_chunk(
     controller: tuple[tuple[np.ndarray, ...], np.ndarray],
     actuator: tuple[tuple[np.ndarray, ...], np.ndarray],
     environment: tuple[tuple[np.ndarray, ...], np.ndarray],
-    rec: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    rec: tuple[np.ndarray, ...],
     status: np.ndarray,
 ) -> int:
     """Advance the closed loop over control samples ``k0 <= k < k1``.
@@ -187,7 +196,9 @@ def run_chunk(
     tuner : tuple
         ``(params, state, kernel_data)`` with one kernel data item per coordinate.
     rec : tuple
-        ``(t, q, qd, q_ref, qd_ref, tau, kf)`` record arrays.
+        ``(t, q, qd, q_ref, qd_ref, tau, kf, q_meas, qd_meas, tau_applied, sensor,
+        actuator, environment)`` record arrays; the last three have one column per
+        recorded state entry of their part (possibly none).
     status : ndarray (3,)
         ``[code, time of divergence, records written]``.
 
@@ -203,7 +214,8 @@ def run_chunk(
     tp, ts, td = tuner
     td0 = td[0]  # bound once: taking it from the tuple at every call counts references
     cp, cs = controller
-    rec_t, rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_kf = rec
+    rec_t, rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_kf, rec_qm, rec_qdm, rec_ta, rec_s, rec_a, rec_e = rec
+    n_rs, n_ra, n_re = rec_s.shape[1], rec_a.shape[1], rec_e.shape[1]
     p, sidx, sb, sops, sconst, stack = plant[0]
     nsched = sidx.shape[0]
     ap, as_ = actuator
@@ -221,6 +233,7 @@ def run_chunk(
     w3 = np.empty(n)
     xin = np.zeros((n, TUNER_FEATURES))
     taue = np.empty(n)
+    taua = np.empty(n)
     qs = np.empty(n)
     vs = np.empty(n)
     a1 = np.empty(n)
@@ -256,9 +269,12 @@ def run_chunk(
                 status[0] = 1.0
                 status[1] = t
                 return 1
+        actuator_begin(ap, as_, k, t, L, q, qd, tau)
+        environment_begin(ep, es, k, t, L, q, qd)
         if k % record_every == 0:
             r = k // record_every
             rec_t[r] = t
+            actuator_output(ap, as_, tau, 0.0, q, qd, taua)
             for i in range(n):
                 rec_q[r, i] = q[i]
                 rec_qd[r, i] = qd[i]
@@ -266,6 +282,15 @@ def run_chunk(
                 rec_qdr[r, i] = qdr[i]
                 rec_tau[r, i] = tau[i]
                 rec_kf[r, i] = kf[i]
+                rec_qm[r, i] = qm[i]
+                rec_qdm[r, i] = qdm[i]
+                rec_ta[r, i] = taua[i]
+            for i in range(n_rs):
+                rec_s[r, i] = ss[i]
+            for i in range(n_ra):
+                rec_a[r, i] = as_[i]
+            for i in range(n_re):
+                rec_e[r, i] = es[i]
             status[2] = r + 1
         if k == nsteps:
             break
@@ -279,8 +304,8 @@ def run_chunk(
             s0 = m * h
             for j in range(nsched):
                 p[sidx[j]] = eval_program(sops, sconst, sb[j], sb[j + 1], ts0, stack)
-            actuator_output(ap, as_, tau, s0, taue)
-            environment_force(ep, es, ts0, q, qd, taue)
+            actuator_output(ap, as_, tau, s0, q, qd, taue)
+            environment_force(ep, es, ts0, s0, q, qd, taue)
             forward_dynamics(q, qd, taue, p, a1)
             for i in range(n):
                 v1[i] = qd[i]
@@ -288,8 +313,8 @@ def run_chunk(
                 vs[i] = qd[i] + 0.5 * h * a1[i]
             for j in range(nsched):
                 p[sidx[j]] = eval_program(sops, sconst, sb[j], sb[j + 1], ts0 + 0.5 * h, stack)
-            actuator_output(ap, as_, tau, s0 + 0.5 * h, taue)
-            environment_force(ep, es, ts0 + 0.5 * h, qs, vs, taue)
+            actuator_output(ap, as_, tau, s0 + 0.5 * h, qs, vs, taue)
+            environment_force(ep, es, ts0 + 0.5 * h, s0 + 0.5 * h, qs, vs, taue)
             forward_dynamics(qs, vs, taue, p, a2)
             for i in range(n):
                 v2[i] = vs[i]
@@ -297,8 +322,8 @@ def run_chunk(
                 vs[i] = qd[i] + 0.5 * h * a2[i]
             for j in range(nsched):
                 p[sidx[j]] = eval_program(sops, sconst, sb[j], sb[j + 1], ts0 + 0.5 * h, stack)
-            actuator_output(ap, as_, tau, s0 + 0.5 * h, taue)
-            environment_force(ep, es, ts0 + 0.5 * h, qs, vs, taue)
+            actuator_output(ap, as_, tau, s0 + 0.5 * h, qs, vs, taue)
+            environment_force(ep, es, ts0 + 0.5 * h, s0 + 0.5 * h, qs, vs, taue)
             forward_dynamics(qs, vs, taue, p, a3)
             for i in range(n):
                 v3[i] = vs[i]
@@ -306,8 +331,8 @@ def run_chunk(
                 vs[i] = qd[i] + h * a3[i]
             for j in range(nsched):
                 p[sidx[j]] = eval_program(sops, sconst, sb[j], sb[j + 1], ts0 + h, stack)
-            actuator_output(ap, as_, tau, s0 + h, taue)
-            environment_force(ep, es, ts0 + h, qs, vs, taue)
+            actuator_output(ap, as_, tau, s0 + h, qs, vs, taue)
+            environment_force(ep, es, ts0 + h, s0 + h, qs, vs, taue)
             forward_dynamics(qs, vs, taue, p, a4)
             for i in range(n):
                 q[i] += h / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + vs[i])

@@ -46,7 +46,15 @@ MAX_PERIODS = 10**9
 MAX_RUN_BYTES = 2 * 1024**3
 
 
-def check_run_size(n: int, L: float, duration: float, record_every: int, noisy: bool = False) -> int:
+def check_run_size(
+    n: int,
+    L: float,
+    duration: float,
+    record_every: int,
+    noisy: bool = False,
+    extra_columns: int = 0,
+    draw_bytes: int = 0,
+) -> int:
     """Refuse a run whose periods or records exceed the documented limits; return its periods.
 
     Parameters
@@ -61,6 +69,10 @@ def check_run_size(n: int, L: float, duration: float, record_every: int, noisy: 
         Recording decimation.
     noisy : bool
         Whether measurement noise is drawn for every period before the run.
+    extra_columns : int
+        Recorded state entries of the parts (``Part.record_columns``).
+    draw_bytes : int
+        Bytes the parts draw before the run besides the noise (a current's series, ...).
 
     Returns
     -------
@@ -81,7 +93,7 @@ def check_run_size(n: int, L: float, duration: float, record_every: int, noisy: 
         )
     nsteps = int(round(periods))
     records = nsteps // record_every + 1
-    need = records * 8 * (1 + 6 * n) + (8 * 2 * n * (nsteps + 1) if noisy else 0)
+    need = records * 8 * (1 + 9 * n + extra_columns) + (8 * 2 * n * (nsteps + 1) if noisy else 0) + draw_bytes
     if need > MAX_RUN_BYTES:
         gib = need / 1024**3
         raise ConfigError(
@@ -107,6 +119,15 @@ class Result:
         True state, reference and the commanded torque held from each sample to the next.
     k_fuzz : ndarray (K, n)
         Tuner gains (NaN without a tuner).
+    q_meas, qd_meas : ndarray (K, n)
+        What the controller measured at each sample (equal to ``q``, ``qd`` with exact sensors).
+    tau_applied : ndarray (K, n)
+        The generalized force the actuators delivered at each sample (equal to ``tau`` with
+        ideal actuators).
+    signals : dict of str to ndarray (K,)
+        The parts' recorded state entries, ``"<kind>.<column>"`` (``Part.record_columns``):
+        thrust commands and delivered thrusts, the wave elevation and the current at the
+        vehicle, ...
     metrics : dict
         See :func:`uvms.metrics.compute_metrics`.
     diverged : bool
@@ -135,6 +156,10 @@ class Result:
     message: str
     scenario: dict[str, Any]
     elapsed: float
+    q_meas: np.ndarray | None = None
+    qd_meas: np.ndarray | None = None
+    tau_applied: np.ndarray | None = None
+    signals: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     @property
     def e(self) -> np.ndarray:
@@ -396,7 +421,27 @@ def simulate(
     if nsteps < 1:
         raise ConfigError("duration", f"shorter than one control period ({L:g} s)")
     system.plant.check_schedules(float(duration), L, int(opt.substeps))
-    ctx = BuildContext(n=n, names=tuple(system.plant.names), L=L, nsteps=nsteps, seed=int(opt.seed))
+    ctx = BuildContext(
+        n=n,
+        names=tuple(system.plant.names),
+        L=L,
+        nsteps=nsteps,
+        seed=int(opt.seed),
+        model=system.plant.model,
+        substeps=int(opt.substeps),
+    )
+    kinds = ("sensor", "actuator", "environment")
+    columns = {kind: tuple(getattr(system, kind).record_columns(ctx)) for kind in kinds}
+    draws = sum(int(getattr(getattr(system, kind), "draw_bytes", lambda c: 0)(ctx)) for kind in kinds)
+    check_run_size(
+        n,
+        L,
+        float(duration),
+        int(opt.record_every),
+        noisy=getattr(system.sensor, "draws_noise", False),
+        extra_columns=sum(len(c) for c in columns.values()),
+        draw_bytes=draws,
+    )
     q = np.zeros(n) if q0 is None else np.array(q0, dtype=np.float64)
     qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=np.float64)
     if q.shape != (n,) or qd.shape != (n,):
@@ -417,7 +462,11 @@ def simulate(
         environment=_state(system.environment, ctx),
     )
     K = nsteps // opt.record_every + 1
-    rec = tuple(np.full((K, n), np.nan) if i else np.full(K, np.nan) for i in range(7))
+    rec = (
+        np.full(K, np.nan),
+        *(np.full((K, n), np.nan) for _ in range(9)),
+        *(np.full((K, len(columns[kind])), np.nan) for kind in kinds),
+    )
     tau = np.zeros(n)
     gain = np.ones(n)
     kf = np.full(n, np.nan)
@@ -476,6 +525,11 @@ def simulate(
         message = f"completed {duration:g} s ({nsteps} control periods of {L:g} s)"
     t_rec = rec[0][:kept].copy()
     out = [r[:kept].copy() for r in rec[1:]]
+    signals = {
+        f"{kind}.{col}": out[9 + j][:, c].copy()
+        for j, kind in enumerate(kinds)
+        for c, col in enumerate(columns[kind])
+    }
     names = tuple(system.plant.names)
     band = opt.settling_band
     metrics = compute_metrics(
@@ -490,6 +544,11 @@ def simulate(
         diverged=diverged,
         diverged_at=diverged_at,
     )
+    # the fraction of the recorded samples at which an actuator saturated (a part that
+    # records a "saturated" column: the thrusters' allocation)
+    if "actuator.saturated" in signals:
+        flag = signals["actuator.saturated"]
+        metrics["saturated_fraction"] = float(np.mean(flag > 0.5)) if flag.size else 0.0
     return Result(
         names=names,
         t=t_rec,
@@ -505,6 +564,10 @@ def simulate(
         message=message,
         scenario=dict(scenario or {}),
         elapsed=elapsed,
+        q_meas=out[6],
+        qd_meas=out[7],
+        tau_applied=out[8],
+        signals=signals,
     )
 
 
