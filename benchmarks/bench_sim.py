@@ -140,8 +140,8 @@ def ocean_benchmarks() -> None:
         tmin, tmed, res = _loop_times(scenario, repeat=7 if "exact" not in label else 2)
         base = tmin if base is None else base
         print(
-            f"{label:62s} {res.t.shape[0] - 1:6d} steps: loop {tmin * 1e3:7.2f} ms (median {tmed * 1e3:.2f}); "
-            f"{tmin / base:5.2f}x the study without its environment"
+            f"{label:62s} {res.t.shape[0] - 1:6d} steps: loop {tmin * 1e3:7.2f} ms "
+            f"(median {tmed * 1e3:.2f}); {tmin / base:5.2f}x the study without its environment"
             + ("" if "(64" not in label else f" (target 3x: {'meets' if tmin / base <= 3.0 else 'MISSES'})")
         )
     for name in ("paper-8dof-helix", "paper-8dof-helix-ocean"):

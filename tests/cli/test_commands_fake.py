@@ -110,7 +110,8 @@ def test_run_loads_the_scenario_once_and_runs_that(tmp_path, monkeypatch):
             ["run", "no-such-scenario"],
             [
                 "scenario: no shipped scenario or file named 'no-such-scenario' (allowed: "
-                "bluerov2-alpha5-drop, bluerov2-alpha5-station, paper-8dof-helix, paper-fig10, "
+                "bluerov2-alpha5-drop, bluerov2-alpha5-station, paper-8dof-helix, "
+                "paper-8dof-helix-ocean, paper-fig10, "
             ],
         ),
         (["run", "paper-fig10", "--set", "duration"], ["--set: expected KEY=VALUE, got 'duration'"]),
@@ -209,7 +210,8 @@ def test_reproduce_writes_runs_and_report(tmp_path, capsys, fake_sim, monkeypatc
     assert main(argv) == 1  # a study could not be started: reported, status 1
     missing = (
         "scenario: no shipped scenario or file named 'paper-fig12' (allowed: "
-        "bluerov2-alpha5-drop, bluerov2-alpha5-station, paper-8dof-helix, paper-fig10, "
+        "bluerov2-alpha5-drop, bluerov2-alpha5-station, paper-8dof-helix, "
+        "paper-8dof-helix-ocean, paper-fig10, "
     )
     assert f"paper-fig12: not run: {missing}" in capsys.readouterr().err
     for name in ("paper-fig9-smc", "paper-fig11", "paper-fig11-calibrated"):
