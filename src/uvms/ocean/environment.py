@@ -552,7 +552,7 @@ class Ocean(Environment):
         """Control periods per evaluation window: ``waves.interval / L`` rounded, at least 1."""
         if self.waves is None or self.waves.table["evaluation"] == "exact":
             return 1
-        return max(1, round(self.waves.table.get("interval", 0.0) / L))
+        return max(1, round(float(self.waves.table.get("interval", 0.0)) / L))
 
     def functions(self) -> dict[str, Any]:
         """The stages; the exact mode binds its own force function (see :func:`ocean_force`)."""
