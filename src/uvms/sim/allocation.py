@@ -339,7 +339,7 @@ def _gradient(A: np.ndarray, b: np.ndarray, x: np.ndarray, r: np.ndarray, w: np.
 def _interior_min_norm(
     A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray, S: np.ndarray
 ) -> bool:
-    """The fast path of :func:`bvls`: ``x = Aᵀ (A Aᵀ)⁻¹ b`` when it lies strictly inside the bounds.
+    """The fast path of :func:`allocate`: ``x = Aᵀ (A Aᵀ)⁻¹ b`` when it lies strictly inside the bounds.
 
     An allocation that saturates nothing is the least-norm solution of ``A x = b`` (unique
     for a full-row-rank ``A``), which a Cholesky factorisation of the small ``A Aᵀ`` gives in
@@ -434,8 +434,6 @@ def bvls(
     """
     U, V, sig, r, w, z, state, free, excl = ws
     m, n = A.shape
-    if _interior_min_norm(A, b, lo, hi, x, U):
-        return 1
     for j in range(n):
         excl[j] = 0
         if lo[j] >= hi[j]:
@@ -629,7 +627,7 @@ def allocate(
     if method == PSEUDO_INVERSE:
         pinv_clip(G, tau, lo, hi, T, ws)
     elif not _interior_min_norm(G, tau, lo, hi, T, ws[0]):
-        # the fast path first, here: passing the workspace tuple to bvls costs more than it
+        # the fast path first, here only: passing the workspace tuple to bvls costs more than it
         bvls(G, tau, lo, hi, T, ws)
     res = 0.0
     for i in range(G.shape[0]):
